@@ -1,0 +1,31 @@
+# The two commands of the README: `make sample` (set up everything, bake and render the sample)
+# and `make test`. Everything runs with .venv/bin/python.
+PY := .venv/bin/python
+OUT := out
+
+.PHONY: sample setup test lint bench extension clean
+
+sample: setup
+	$(PY) -m fdl_addon.engine run sample_scenes/sample.fdl -o $(OUT)/sample.fap
+
+setup: .venv/.installed
+
+.venv/.installed: pyproject.toml
+	@command -v espeak-ng >/dev/null || { apt-get update -qq && apt-get install -y -qq espeak-ng sox; }
+	python3.11 -m venv .venv || python3 -m venv .venv
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e ".[dev]"
+	mkdir -p $(OUT)
+	touch $@
+
+test: setup
+	$(PY) -m pytest -q
+
+lint: setup
+	$(PY) -m ruff check .
+
+bench: setup
+	for b in bench/*.py; do $(PY) $$b || exit 1; done
+
+clean:
+	rm -rf $(OUT) dist .pytest_cache

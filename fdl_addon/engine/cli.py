@@ -1,0 +1,130 @@
+"""Command line of the engine: ``python -m fdl_addon.engine run|info|align|pursuit``.
+
+Bad input ends with one line on stderr and exit code 2; an internal failure with one line and
+exit code 1 (set ``FDL_DEBUG=1`` for the traceback). Outputs are written atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import warnings
+from pathlib import Path
+
+from .errors import FDLInputError
+
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _positive(text: str) -> float:
+    value = float(text)
+    if not 0 < value <= 240:
+        raise argparse.ArgumentTypeError(f"must be between 0 and 240, got {text}")
+    return value
+
+
+def cmd_run(args) -> int:
+    from .fapfile import write_fap
+    from .fdl import load_scene
+    from .scene import render_scene
+
+    scene = load_scene(args.fdl)
+    stream = render_scene(scene, fps=args.fps, seed=args.seed)
+    out = Path(args.output) if args.output else scene.output
+    if out.is_dir():
+        raise FDLInputError("output is a directory; give a file name", out)
+    if not out.parent.is_dir():
+        raise FDLInputError("output folder does not exist", out.parent)
+    write_fap(stream, out)
+    print(f"wrote {out} ({stream.n_frames} frames at {stream.fps:g} fps, "
+          f"{len(stream.animated())} FAPs animated)")
+    return EXIT_OK
+
+
+def describe(path: Path) -> dict:
+    """What ``info --json`` prints for a ``.fap`` file."""
+    from .fapfile import read_fap_file
+    from .faps import fap
+
+    parsed = read_fap_file(path)
+    s = parsed.stream
+    animated = s.animated()
+    ranges = {str(n): [float(s.values[:, n - 1].min()), float(s.values[:, n - 1].max())]
+              for n in animated if n > 2}
+    return {"file": str(path), "version": parsed.version, "name": s.name, "fps": s.fps,
+            "frames": s.n_frames, "duration": s.duration, "frame_base": parsed.frame_base,
+            "filled_frames": parsed.filled_frames, "animated": animated,
+            "names": {str(n): fap(n).name for n in animated}, "ranges": ranges}
+
+
+def cmd_info(args) -> int:
+    info = describe(Path(args.fap))
+    if args.json:
+        print(json.dumps(info))
+        return EXIT_OK
+    print(f"{info['file']}: MPEG-4 FAP file version {info['version']}, name {info['name']!r}")
+    print(f"  {info['frames']} frames at {info['fps']:g} fps ({info['duration']:.2f} s), "
+          f"frames numbered from {info['frame_base']}"
+          + (f", {info['filled_frames']} missing frames interpolated" if info["filled_frames"] else ""))
+    print(f"  {len(info['animated'])} FAPs animated:")
+    for n in info["animated"]:
+        lo, hi = info["ranges"].get(str(n), (0, 0))
+        print(f"    {n:2d} {info['names'][str(n)]:<22} {lo:10.0f} .. {hi:<10.0f}")
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m fdl_addon.engine",
+                                     description="FDL facial animation engine: FDL scenes to MPEG-4 FAP files.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    run = sub.add_parser("run", help="render an FDL scene to a .fap file")
+    run.add_argument("fdl", help="the main FDL file")
+    run.add_argument("-o", "--output", help="output .fap (default: the FDL's output field, beside the FDL)")
+    run.add_argument("--fps", type=_positive, help="frame rate of the output (default: the scene's, 25)")
+    run.add_argument("--seed", type=int, help="random seed (default: the scene's, 0)")
+    run.set_defaults(func=cmd_run)
+    info = sub.add_parser("info", help="describe a .fap file")
+    info.add_argument("fap")
+    info.add_argument("--json", action="store_true", help="print one JSON object")
+    info.set_defaults(func=cmd_info)
+    for module, adder in ((".lipsync.cli", "add_align_parser"), (".interactive.cli", "add_pursuit_parser")):
+        _add_optional(sub, module, adder)
+    return parser
+
+
+def _add_optional(sub, module: str, adder: str) -> None:
+    import importlib
+
+    try:
+        mod = importlib.import_module(module, __package__)
+    except ModuleNotFoundError as exc:
+        if exc.name and exc.name.startswith(__package__):
+            return
+        raise
+    getattr(mod, adder)(sub)
+
+
+def _warn_line(message, category, filename, lineno, file=None, line=None):
+    print(f"warning: {message}", file=sys.stderr)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    warnings.showwarning = _warn_line
+    try:
+        return int(args.func(args) or 0)
+    except FDLInputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return EXIT_FAILURE
+    except Exception as exc:  # noqa: BLE001 - one line for the user, traceback on request
+        if os.environ.get("FDL_DEBUG"):
+            raise
+        print(f"error: internal failure: {type(exc).__name__}: {exc} (set FDL_DEBUG=1 for details)",
+              file=sys.stderr)
+        return EXIT_FAILURE

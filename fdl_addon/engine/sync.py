@@ -1,0 +1,75 @@
+"""The FAP Synchronisation module: merges the modules' Tracks into one FAP stream.
+
+The paper's three conflict rules, made continuous by the Tracks' weights:
+
+1. Mouth (jaw, lips, tongue) driven by an expression and by speech:
+   ``F = E (1 - 0.75 w) + V 0.75 w`` with ``w`` the speech weight; while speaking (``w = 1``) this is
+   the paper's ``F = (E + 3V) / 4``, and in the pauses the expression's mouth comes back.
+2. Eyelids driven by the eyes and an expression: 25 % eyes, 75 % expression. Blinks then close
+   the lids from wherever they are (a blink must shut the eye whatever the blend says).
+3. Head: where an eye behaviour moves the head its FAPs are kept; elsewhere Perlin noise gives
+   subtle idle motion (on top of any head pose an expression holds), cross-faded by the weight.
+
+A FAP driven by a single module passes through unchanged; other FAPs driven by several modules
+add up.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .faps import EYELIDS, HEAD, MOUTH, NUM_FAPS, columns
+from .noise import head_motion
+from .stream import FapStream
+from .track import Track
+
+VISEME_SHARE = 0.75     # (E + 3V) / 4
+EYES_SHARE = 0.25       # eyelids: 25 % eyes, 75 % expression
+
+#: Eyelid FAPs (IRISD units) at which the lids meet: the upper lid travels most of the way.
+CLOSED_LIDS = {19: 870.0, 20: 870.0, 21: 154.0, 22: 154.0}
+
+_MOUTH = columns(MOUTH)
+_LIDS = columns(EYELIDS)
+_HEAD = columns(HEAD)
+
+
+def _blend(a: np.ndarray, wa: np.ndarray, b: np.ndarray, wb: np.ndarray, share_b: float) -> np.ndarray:
+    """``a`` and ``b`` where only one drives; ``a (1 - s wb) + b s wb`` where both do."""
+    both = (wa > 0) & (wb > 0)
+    out = np.where(wb > 0, b, a)
+    mixed = a * (1.0 - share_b * wb) + b * share_b * wb
+    return np.where(both, mixed, out)
+
+
+def synchronise(n_frames: int, fps: float, *, expression: Track | None = None, mouth: Track | None = None,
+                eyes: Track | None = None, idle_head: bool = True, seed: int = 0, name: str = "fdl") -> FapStream:
+    """Merge the Tracks (each fitted to ``n_frames``) into the scene's FAP stream."""
+    tracks = [t.fitted(n_frames) if t is not None else Track.empty(n_frames) for t in (expression, mouth, eyes)]
+    e, v, y = tracks
+    values = e.values + v.values + y.values          # FAPs no rule covers simply add up
+
+    values[:, _MOUTH] = _blend(e.values[:, _MOUTH], e.weight[:, _MOUTH], v.values[:, _MOUTH],
+                               v.weight[:, _MOUTH], VISEME_SHARE) + y.values[:, _MOUTH]
+
+    # Eyelids: the eyes are "b" with a 25 % share; the expression keeps 75 %.
+    lids = _blend(e.values[:, _LIDS], e.weight[:, _LIDS], y.values[:, _LIDS],
+                  np.where(y.weight[:, _LIDS] > 0, 1.0, 0.0), EYES_SHARE)
+    lids += v.values[:, _LIDS]
+    if y.blink is not None:
+        closed = np.array([CLOSED_LIDS[n] for n in EYELIDS])
+        lids += np.clip(y.blink, 0.0, 1.0)[:, None] * (closed - lids)
+    values[:, _LIDS] = lids
+
+    base = e.values[:, _HEAD] + v.values[:, _HEAD]
+    if idle_head:
+        speaking = v.weight[:, _MOUTH].max(axis=1) if v.weight.size else None
+        noise = head_motion(n_frames, fps, seed, activity=speaking)
+        base = base + np.stack([noise[n] for n in HEAD], axis=1)
+    w = np.clip(y.weight[:, _HEAD], 0.0, 1.0)
+    values[:, _HEAD] = base * (1.0 - w) + (y.values[:, _HEAD] + e.values[:, _HEAD]) * w
+
+    used = np.any(np.abs(values) >= 0.5, axis=0)      # FAPs that are non-zero once rounded
+    used[:2] = False
+    mask = np.broadcast_to(used, (n_frames, NUM_FAPS)).copy()
+    return FapStream(values * used, mask, fps, name)

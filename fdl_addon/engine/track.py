@@ -1,0 +1,74 @@
+"""What an animation module hands to synchronisation: a :class:`Track`.
+
+Every module (expressions, lip sync, eyes) implements :class:`FapModule`: it says how many frames its
+script lasts and renders a Track over the scene's frames. A Track is a FAP value array plus a weight
+in [0, 1] per frame and FAP saying how strongly the module drives that FAP (0: not at all). The
+synchronisation module resolves FAPs that several Tracks drive; a FAP driven by one passes through.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from .faps import NUM_FAPS
+from .stream import FapStream
+
+
+@dataclass(eq=False)
+class Track:
+    """One module's contribution to a scene."""
+
+    values: np.ndarray                 # (n, 68) float64, FAP units
+    weight: np.ndarray                 # (n, 68) float64 in [0, 1]
+    #: Eye module only: eyelid closure by blinks, 0 (open) .. 1 (shut), applied after blending.
+    blink: np.ndarray | None = field(default=None)
+
+    def __post_init__(self):
+        self.values = np.asarray(self.values, dtype=np.float64)
+        self.weight = np.asarray(self.weight, dtype=np.float64)
+        if self.values.ndim != 2 or self.values.shape[1] != NUM_FAPS or self.weight.shape != self.values.shape:
+            raise ValueError(f"a Track needs values and weight of shape (frames, {NUM_FAPS})")
+        if self.blink is not None:
+            self.blink = np.asarray(self.blink, dtype=np.float64)
+            if self.blink.shape != (len(self.values),):
+                raise ValueError("blink must have one value per frame")
+
+    @classmethod
+    def empty(cls, n_frames: int) -> Track:
+        """A Track that drives nothing."""
+        z = np.zeros((n_frames, NUM_FAPS))
+        return cls(z, z.copy())
+
+    @classmethod
+    def from_stream(cls, stream: FapStream) -> Track:
+        """A Track driving exactly the FAPs a stream masks, at full weight."""
+        return cls(stream.values.copy(), stream.mask.astype(np.float64))
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.values)
+
+    def fitted(self, n_frames: int) -> Track:
+        """This Track cut or padded (with undriven frames) to ``n_frames``."""
+        n = self.n_frames
+        if n == n_frames:
+            return self
+        if n > n_frames:
+            blink = None if self.blink is None else self.blink[:n_frames]
+            return Track(self.values[:n_frames], self.weight[:n_frames], blink)
+        pad = np.zeros((n_frames - n, NUM_FAPS))
+        blink = None if self.blink is None else np.concatenate([self.blink, np.zeros(n_frames - n)])
+        return Track(np.vstack([self.values, pad]), np.vstack([self.weight, pad]), blink)
+
+
+class FapModule(Protocol):
+    """The interface of the Lip-Sync, Facial Expression and Eye Behaviour modules."""
+
+    def n_frames(self, fps: float) -> int:
+        """How many frames this module's script lasts at ``fps``."""
+
+    def render(self, n_frames: int, fps: float, seed: int) -> Track:
+        """The module's FAPs over the scene's ``n_frames`` frames (deterministic for ``seed``)."""
