@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .faps import NUM_FAPS
 from .fapdata import DATA_DIR, load_fapsets
+from .faps import NUM_FAPS
 from .storyboard import ExpressionEntry
 from .track import Track
 

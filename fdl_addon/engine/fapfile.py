@@ -44,20 +44,27 @@ def _fps_text(fps: float) -> str:
 def format_fap(stream: FapStream, name: str | None = None) -> str:
     """The ``.fap`` text for a stream; values are rounded to integers."""
     name = "_".join((name or stream.name or "fdl").split()) or "fdl"
+    if not np.isfinite(stream.values).all():
+        raise ValueError("the FAP stream holds non-finite values (NaN or infinity)")
     values = np.rint(stream.values).astype(np.int64)
-    mask = stream.mask.copy()
-    mask_text = np.where(mask, "1", "0")
+    mask = stream.mask
     out = [f"2.1 {name} {_fps_text(stream.fps)} {stream.n_frames}\n"]
-    low_masks = mask[:, 2:]
-    for i in range(stream.n_frames):
-        parts = [str(i)]
-        if mask[i, 0]:
-            parts.extend(map(str, stream.viseme[i]))
-        if mask[i, 1]:
-            parts.extend(map(str, stream.expression[i]))
-        parts.extend(map(str, values[i, 2:][low_masks[i]].tolist()))
-        out.append(" ".join(mask_text[i]) + "\n")
-        out.append(" ".join(parts) + "\n")
+    # Frames mostly share one mask: format each run of equal masks in one go.
+    changes = np.flatnonzero(np.any(mask[1:] != mask[:-1], axis=1)) + 1
+    for start, stop in zip(np.r_[0, changes], np.r_[changes, stream.n_frames], strict=True):
+        if start >= stop:
+            continue
+        m = mask[start]
+        mask_line = " ".join("1" if bit else "0" for bit in m) + "\n"
+        block = [np.arange(start, stop)[:, None]]
+        if m[0]:
+            block.append(stream.viseme[start:stop])
+        if m[1]:
+            block.append(stream.expression[start:stop])
+        block.append(values[start:stop, 2:][:, m[2:]])
+        for row in np.hstack(block).tolist():
+            out.append(mask_line)
+            out.append(" ".join(map(str, row)) + "\n")
     return "".join(out)
 
 
@@ -101,6 +108,20 @@ def _number(token: str, path, lineno: int) -> float:
     return value
 
 
+_MASK_TOKENS = frozenset(("0", "1"))
+
+
+def _numbers(tokens: list[str], path, lineno: int) -> np.ndarray:
+    try:
+        values = np.array(tokens, dtype=np.float64)
+    except ValueError:
+        values = np.array([_number(t, path, lineno) for t in tokens])   # names the bad token
+    if not np.isfinite(values).all():
+        bad = tokens[int(np.flatnonzero(~np.isfinite(values))[0])]
+        raise FapFileError(f"expected a finite number, got {bad!r}", path, lineno)
+    return values
+
+
 def parse_fap(text: str, path: str | os.PathLike = "<fap>") -> FapFile:
     """Parse ``.fap`` text; errors carry ``path`` and the line number."""
     lines = _content_lines(text)
@@ -108,8 +129,9 @@ def parse_fap(text: str, path: str | os.PathLike = "<fap>") -> FapFile:
         lineno, header = next(lines)
     except StopIteration:
         raise FapFileError("empty file: no '.fap' header", path) from None
-    if len(header) < 3:
-        raise FapFileError("header must be '<version> <name> <fps> <frames>'", path, lineno)
+    if len(header) < 4:
+        raise FapFileError(f"header must be '<version> <name> <fps> <frames>', got {' '.join(header)!r}",
+                           path, lineno)
     version = header[0]
     _number(version, path, lineno)
     fps = _number(header[-2], path, lineno)
@@ -122,7 +144,7 @@ def parse_fap(text: str, path: str | os.PathLike = "<fap>") -> FapFile:
 
     numbers, masks, rows, visemes, exprs = [], [], [], [], []
     for mask_line, tokens in lines:
-        if len(tokens) < NUM_FAPS or any(t not in ("0", "1") for t in tokens):
+        if len(tokens) < NUM_FAPS or not _MASK_TOKENS.issuperset(tokens):
             raise FapFileError(f"expected a mask line of {NUM_FAPS} flags 0/1, got {len(tokens)} "
                                f"tokens starting {' '.join(tokens[:4])!r}", path, mask_line)
         mask = np.array([t == "1" for t in tokens[:NUM_FAPS]])
@@ -133,7 +155,7 @@ def parse_fap(text: str, path: str | os.PathLike = "<fap>") -> FapFile:
         frame_no = _number(vals[0], path, lineno)
         if frame_no < 0 or not frame_no.is_integer():
             raise FapFileError(f"frame number must be a whole number, got {vals[0]}", path, lineno)
-        rest = [_number(t, path, lineno) for t in vals[1:]]
+        rest = _numbers(vals[1:], path, lineno)
         n_low = int(mask[2:].sum())
         m1, m2 = int(mask[0]), int(mask[1])
         row, vis, exp = np.zeros(NUM_FAPS), np.zeros(4, np.int64), np.zeros(6, np.int64)
@@ -187,8 +209,7 @@ def _assemble(path, version, name, fps, count, numbers, masks, rows, visemes, ex
         nxt = have[np.clip(np.searchsorted(have, missing), 0, len(have) - 1)]
         for col in range(NUM_FAPS):
             values[missing, col] = np.interp(missing, have, values[have, col])
-        mask[missing] = mask[prev] & mask[nxt] | (mask[prev] & (nxt == prev))
-        mask[missing] |= mask[prev] & (missing > have[-1])[:, None]
+        mask[missing] = mask[prev] & mask[nxt]        # before the first / after the last: held
         values[missing] *= mask[missing]
         vis[missing], exp[missing] = vis[prev], exp[prev]
     return FapFile(FapStream(values, mask, fps, name, vis, exp), version, base, len(missing))

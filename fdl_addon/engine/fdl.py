@@ -23,7 +23,7 @@ from pathlib import Path
 
 from .errors import FDLScriptError
 from .sandbox import Sandbox
-from .storyboard import EyeEntry, ExpressionEntry, VisemeEntry, parse_eyes, parse_expressions, parse_visemes
+from .storyboard import ExpressionEntry, EyeEntry, VisemeEntry, parse_expressions, parse_eyes, parse_visemes
 
 MAX_SCRIPT_BYTES = 4 * 1024 * 1024
 BLENDINGS = ("coarticulation", "linear")

@@ -24,11 +24,13 @@ MAX_MEMORY = 64 * 1024 * 1024         # bytes
 MAX_INSTRUCTIONS = 200_000_000        # VM instructions per script
 MAX_SECONDS = 1.0                     # wall clock per script
 _HOOK_EVERY = 10_000                  # instructions between hook calls
+# Lua cuts chunk names to 60 characters, so scripts run under a short name mapped back to the file.
+CHUNKNAME = "=FDL"
 
 # Runs once in the unrestricted runtime: builds the sandbox environment from a whitelist and
 # returns run(source, chunkname) that executes a chunk in it under the count hook.
 _BOOTSTRAP = r"""
-local sethook, clock = debug.sethook, os.clock
+local sethook, getinfo, clock = debug.sethook, debug.getinfo, os.clock
 local load, pcall, error, tostring, type, pairs = load, pcall, error, tostring, type, pairs
 local max_count, max_seconds, every = ...
 
@@ -70,8 +72,14 @@ local function run(source, chunkname)
   local count, started = 0, clock()
   sethook(function()
     count = count + every
-    if count > max_count then aborted = "FDL_LIMIT: instruction budget exhausted" end
-    if clock() - started > max_seconds then aborted = "FDL_LIMIT: time limit exceeded" end
+    local reason = nil
+    if count > max_count then reason = "instruction budget exhausted" end
+    if clock() - started > max_seconds then reason = "time limit exceeded" end
+    if reason and not aborted then
+      local info = getinfo(2, "Sl")
+      local where = (info and info.source == chunkname and info.currentline or 0)
+      aborted = chunkname:sub(2) .. ":" .. where .. ": FDL_LIMIT: " .. reason
+    end
     if aborted then error(aborted, 0) end
   end, "", every)
   local ok, res = pcall(fn)
@@ -102,9 +110,8 @@ class Sandbox:
         """Execute ``source`` (the text of ``path``); FDLScriptError on any failure."""
         if source.startswith("\x1bLua"):
             raise FDLScriptError("binary (precompiled) Lua chunks are not allowed; give Lua source", path)
-        chunkname = "=" + os.fspath(path)
         try:
-            ok, kind, message = self._run(source, chunkname)
+            ok, kind, message = self._run(source, CHUNKNAME)
         except lupa.LuaMemoryError:
             raise FDLScriptError("script exceeded the memory limit "
                                  f"({MAX_MEMORY // (1024 * 1024)} MB)", path) from None
@@ -120,11 +127,11 @@ class Sandbox:
 
 def _script_error(kind: str, message: str, path) -> FDLScriptError:
     text, line = message, None
-    prefix = os.fspath(path) + ":"
-    if text.startswith(prefix):                    # "path:12: message"
+    prefix = CHUNKNAME[1:] + ":"
+    if text.startswith(prefix):                    # "FDL:12: message"
         head, _, rest = text[len(prefix):].partition(":")
         if head.isdigit():
-            line, text = int(head), rest.strip()
+            line, text = int(head) or None, rest.strip()
     if "FDL_LIMIT:" in text:
         reason = text.split("FDL_LIMIT:", 1)[1].strip()
         return FDLScriptError(f"script stopped: {reason} (an endless loop?)", path, line)

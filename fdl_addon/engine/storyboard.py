@@ -147,7 +147,7 @@ def parse_eyes(raw, path, where="eyes") -> list[EyeEntry]:
             raise _fail(where, i, f"{name} takes {len(kinds)} arguments ({', '.join(kinds)}), "
                                   f"got {len(args)}", path)
         fields: dict = {"params": []}
-        for kind, value in zip(kinds, args):
+        for kind, value in zip(kinds, args, strict=True):
             if kind == "direction":
                 if value not in DIRECTIONS:
                     raise _fail(where, i, f"direction must be one of {', '.join(DIRECTIONS)}, got {value!r}", path)

@@ -4,7 +4,8 @@ The paper's three conflict rules, made continuous by the Tracks' weights:
 
 1. Mouth (jaw, lips, tongue) driven by an expression and by speech:
    ``F = E (1 - 0.75 w) + V 0.75 w`` with ``w`` the speech weight; while speaking (``w = 1``) this is
-   the paper's ``F = (E + 3V) / 4``, and in the pauses the expression's mouth comes back.
+   the paper's ``F = (E + 3V) / 4``, and in the pauses the expression's mouth comes back. Without an
+   expression, ``F = V w``: speech fades in and out with its weight.
 2. Eyelids driven by the eyes and an expression: 25 % eyes, 75 % expression. Blinks then close
    the lids from wherever they are (a blink must shut the eye whatever the blend says).
 3. Head: where an eye behaviour moves the head its FAPs are kept; elsewhere Perlin noise gives
@@ -35,11 +36,10 @@ _HEAD = columns(HEAD)
 
 
 def _blend(a: np.ndarray, wa: np.ndarray, b: np.ndarray, wb: np.ndarray, share_b: float) -> np.ndarray:
-    """``a`` and ``b`` where only one drives; ``a (1 - s wb) + b s wb`` where both do."""
-    both = (wa > 0) & (wb > 0)
-    out = np.where(wb > 0, b, a)
-    mixed = a * (1.0 - share_b * wb) + b * share_b * wb
-    return np.where(both, mixed, out)
+    """``a (1 - s wb) + b s wb``: ``s`` is ``share_b`` where ``a`` drives fully and 1 where ``a`` does
+    not drive at all, so a FAP driven by one source passes through and every weight ramp is smooth."""
+    s = 1.0 - (1.0 - share_b) * np.clip(wa, 0.0, 1.0)
+    return a * (1.0 - s * wb) + b * (s * wb)
 
 
 def synchronise(n_frames: int, fps: float, *, expression: Track | None = None, mouth: Track | None = None,
@@ -53,8 +53,7 @@ def synchronise(n_frames: int, fps: float, *, expression: Track | None = None, m
                                v.weight[:, _MOUTH], VISEME_SHARE) + y.values[:, _MOUTH]
 
     # Eyelids: the eyes are "b" with a 25 % share; the expression keeps 75 %.
-    lids = _blend(e.values[:, _LIDS], e.weight[:, _LIDS], y.values[:, _LIDS],
-                  np.where(y.weight[:, _LIDS] > 0, 1.0, 0.0), EYES_SHARE)
+    lids = _blend(e.values[:, _LIDS], e.weight[:, _LIDS], y.values[:, _LIDS], y.weight[:, _LIDS], EYES_SHARE)
     lids += v.values[:, _LIDS]
     if y.blink is not None:
         closed = np.array([CLOSED_LIDS[n] for n in EYELIDS])

@@ -12,8 +12,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from .faps import MOUTH, NUM_FAPS, columns
 from .fapdata import DATA_DIR, load_fapsets
+from .faps import MOUTH, NUM_FAPS, columns
 from .storyboard import VisemeEntry
 from .track import Track
 
@@ -94,7 +94,7 @@ def speech_weight(n_frames: int, starts, durations, numbers, ramp: int = 3) -> n
     pauses of a sentence instead of being cut to a quarter.
     """
     active = np.zeros(n_frames)
-    for s, d, v in zip(starts, durations, numbers):
+    for s, d, v in zip(starts, durations, numbers, strict=True):
         if v != 0:
             active[int(s):int(s + d)] = 1.0
     if ramp > 0 and n_frames:
