@@ -1,0 +1,34 @@
+"""The Interactive Module: runtime facial actions, a streaming engine and "Following Faces".
+
+- :mod:`.streaming`: :class:`StreamingEngine`, facial actions in (eye/expression entries or FDL
+  snippets) while it runs, FAP frames out, continuing from the current state.
+- :mod:`.gaze`: the paper's rules from a face's place in the image to a pursuit action.
+- :mod:`.tracker`: OpenCV Viola–Jones face tracking on worker threads (camera or video file).
+- :mod:`.session`: :class:`FollowFaces` (tracker + engine, driven per tick) and :func:`pursuit_video`.
+- :mod:`.cli`: the ``pursuit`` command.
+
+Importing this package needs neither OpenCV nor the streaming engine's dependencies: names are
+loaded on first use.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+_EXPORTS = {
+    "StreamingEngine": ".streaming", "FapFrame": ".streaming",
+    "FollowFaces": ".session", "pursuit_video": ".session",
+    "FaceTracker": ".tracker", "FaceDetector": ".tracker", "open_source": ".tracker",
+    "GazePolicy": ".gaze", "gaze_for": ".gaze",
+    "parse_snippet": ".snippets",
+    "add_pursuit_parser": ".cli",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(module, __name__), name)

@@ -1,0 +1,48 @@
+"""The ``pursuit`` command: follow the face in a video file and write the character's FAP stream.
+
+``python -m fdl_addon.engine pursuit VIDEO -o OUT.fap [--fps 25] [--mirrored] [--head]`` runs the
+same tracker and streaming engine as the live "Following Faces" session, over a file, and writes
+eyes, eyelids and head (and the idle motion around them) at the requested frame rate. The
+engine's dispatcher calls :func:`add_pursuit_parser` and prints any :class:`FDLInputError`.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..errors import FDLInputError
+from ..fapfile import write_fap
+
+
+def add_pursuit_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``pursuit`` on an ``argparse`` sub-parser collection."""
+    parser = subparsers.add_parser(
+        "pursuit", help="follow the face in a video with the eyes; write a .fap file",
+        description="Track the largest face in VIDEO (OpenCV Viola-Jones) and make the character's eyes "
+                    "follow it (the paper's 'Following Faces' case study). Frames are taken as raw "
+                    "camera images: a face on the image's left turns the eyes to the character's own left.")
+    parser.add_argument("video", type=Path, help="video file to track (anything OpenCV can read)")
+    parser.add_argument("-o", "--output", type=Path, required=True, help="the .fap file to write")
+    parser.add_argument("--fps", type=float, default=25.0, help="frame rate of the output (default 25)")
+    parser.add_argument("--mirrored", action="store_true",
+                        help="the video is mirrored left to right (a selfie preview)")
+    parser.add_argument("--head", action="store_true", help="turn the head with the eyes")
+    parser.add_argument("--seed", type=int, default=0, help="seed of blinks and idle motion (default 0)")
+    parser.set_defaults(func=run_pursuit)
+    return parser
+
+
+def run_pursuit(args: argparse.Namespace) -> int:
+    """Track ``args.video``, write ``args.output``; 0 on success, FDLInputError on bad input."""
+    from .session import pursuit_video  # keeps ``--help`` free of OpenCV
+
+    if not args.fps > 0 or args.fps > 1000:
+        raise FDLInputError(f"--fps must be between 0 and 1000, got {args.fps:g}")
+    out_dir = args.output.parent
+    if str(out_dir) and not out_dir.is_dir():
+        raise FDLInputError("the output folder does not exist", out_dir)
+    stream = pursuit_video(args.video, fps=args.fps, mirrored=args.mirrored, head=args.head, seed=args.seed)
+    write_fap(stream, args.output)
+    print(f"{args.output}: {stream.n_frames} frames at {args.fps:g} fps from {args.video}")
+    return 0

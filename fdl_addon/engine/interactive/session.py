@@ -1,0 +1,132 @@
+""""Following Faces" sessions: the face tracker feeding the streaming engine (paper §4).
+
+:class:`FollowFaces` is the live form a host application drives: ``start()`` opens the camera (or a
+video file) and starts the tracker threads; each call of ``tick()`` renders the FAP frames that are
+due and returns the newest (:class:`~.streaming.FapFrame`), ``stop()`` ends it and returns what was
+recorded. A camera runs on the wall clock; a video file runs on its own timeline, as fast as it
+is tracked, so a test (or background Blender, which has no timer events) can call ``tick()`` in a
+loop until :attr:`FollowFaces.finished`.
+
+:func:`pursuit_video` is the offline form behind ``python -m fdl_addon.engine pursuit``: the same
+tracker and engine over a whole video file, returning the FAP stream.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+
+from ..errors import FDLInputError
+from ..stream import FapStream
+from .gaze import GazePolicy, Observation
+from .streaming import FapFrame, StreamingEngine
+from .tracker import FaceDetector, FaceTracker, Source, open_source
+
+#: Seconds a pursuit entry lasts (the paper's example: 50 frames at 25 fps). Its movement runs at
+#: the eye model's pursuit speed and is cut short by the next pursuit.
+PURSUIT_SECONDS = 2.0
+
+
+class FollowFaces:
+    """The character's eyes (and head with ``head=True``) follow the face in ``source``.
+
+    ``source`` is a camera index, a video file path or an opened :class:`~.tracker.Source`
+    (``live=True`` runs it on the wall clock like a camera). The tracker's worker threads only submit
+    actions to the engine; everything else (``tick``) happens on the caller's thread.
+    """
+
+    def __init__(self, source: int | str | os.PathLike | Source = 0, fps: float = 25.0, *,
+                 mirrored: bool = False, head: bool = False, seed: int = 0, record: bool = False,
+                 detector: FaceDetector | None = None, policy: GazePolicy | None = None):
+        self.source_spec = source
+        self.fps = float(fps)
+        self.mirrored = mirrored
+        self.engine = StreamingEngine(self.fps, seed, record=record)
+        pursuit_frames = max(1, round(PURSUIT_SECONDS * self.fps))
+        self.policy = policy or GazePolicy(head=head, pursuit_frames=pursuit_frames)
+        self.detector = detector
+        self.tracker: FaceTracker | None = None
+        self._source: Source | None = None
+        self._clock_start = 0.0
+        self._seen = threading.Event()
+        self._progress = 0.0             # media time of the newest observation (video files)
+        self.observations = 0
+
+    # -- life cycle ------------------------------------------------------------------------------
+    def start(self) -> FollowFaces:
+        """Open the source and start tracking; FDLInputError when it cannot be opened."""
+        if self.tracker is not None:
+            raise RuntimeError("this session has already been started")
+        self._source = open_source(self.source_spec)
+        self.tracker = FaceTracker(self._source, self._on_observation, mirrored=self.mirrored,
+                                   detector=self.detector or FaceDetector())
+        self._clock_start = time.perf_counter()
+        self.tracker.start()
+        return self
+
+    def stop(self) -> FapStream:
+        """Stop tracking; the recorded stream (empty unless ``record=True``)."""
+        if self.tracker is not None:
+            self.tracker.stop()
+        return self.engine.recording()
+
+    @property
+    def live(self) -> bool:
+        return bool(self._source and self._source.live)
+
+    @property
+    def finished(self) -> bool:
+        """A video file has been tracked to its end and every frame of it rendered."""
+        if self.tracker is None or self.live or self.tracker.running:
+            return False
+        return self.engine.frame >= self._duration_frames()
+
+    # -- per tick --------------------------------------------------------------------------------
+    def tick(self) -> FapFrame | None:
+        """Render the frames due now; the newest frame (None before the first)."""
+        if self.tracker is None:
+            raise RuntimeError("start() the session before ticking it")
+        if self.live:
+            if not self.tracker.running:
+                self.tracker.join()                 # re-raises an error from the worker threads
+                raise FDLInputError(f"{self._source.name} stopped delivering frames")
+            self.engine.render_until(time.perf_counter() - self._clock_start + 1.0 / self.fps)
+        elif self.tracker.running:
+            self.engine.render_until(self._progress)
+        else:
+            self.tracker.join()                 # re-raises an error from the worker threads
+            self.engine.render(self._duration_frames() - self.engine.frame)
+        return self.engine.last_frame
+
+    def _duration_frames(self) -> int:
+        count = self.tracker.frames_read if self.tracker else 0
+        return round(count / self._source.fps * self.fps) if self._source else 0
+
+    def _on_observation(self, obs: Observation) -> None:
+        # Tracker thread: the gaze rules, then hand the actions over. Never touches the consumer.
+        self.observations += 1
+        for action in self.policy.update(obs):
+            self.engine.submit(action, at=None if self.live else obs.time)
+        if not self.live:
+            self._progress = obs.time
+
+
+def pursuit_video(video: str | os.PathLike, fps: float = 25.0, *, mirrored: bool = False,
+                  head: bool = False, seed: int = 0) -> FapStream:
+    """Follow the face in a video file; the character's FAP stream at ``fps`` over its length."""
+    if isinstance(video, int) or str(video).isdigit():
+        raise FDLInputError("pursuit reads a video file; give its path, not a camera number")
+    session = FollowFaces(video, fps, mirrored=mirrored, head=head, seed=seed, record=True)
+    session.start()
+    try:
+        while not session.finished:
+            session.tick()
+            if not session.finished:
+                time.sleep(0.005)
+    finally:
+        stream = session.stop()
+    if stream.n_frames == 0:
+        raise FDLInputError("the video has no frames", video)
+    stream.name = os.path.splitext(os.path.basename(os.fspath(video)))[0] or "pursuit"
+    return stream
