@@ -113,3 +113,10 @@ def test_viseme_script_interpolates_linearly_between_viseme_centres():
     assert jaw[2] == pytest.approx(0) and jaw[7] == pytest.approx(table[10, 2])
     assert jaw[12] == pytest.approx(table[1, 2])
     assert jaw[4] == pytest.approx(table[10, 2] * 2 / 5)              # linear in between
+
+
+def test_idle_noise_continues_across_chunks():
+    whole = head_motion(800, 25, 5)
+    first, second = head_motion(300, 25, 5), head_motion(500, 25, 5, start=300)
+    for n in HEAD:
+        assert np.allclose(np.concatenate([first[n], second[n]]), whole[n])

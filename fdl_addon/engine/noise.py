@@ -48,12 +48,14 @@ IDLE_FREQUENCY_HZ = 0.29
 IDLE_AMPLITUDE_DEG = {48: 1.5, 49: 2.0, 50: 1.0}       # head_pitch, head_yaw, head_roll
 
 
-def head_motion(n_frames: int, fps: float, seed: int, activity: np.ndarray | None = None) -> dict[int, np.ndarray]:
-    """Idle head FAPs 48-50 in AU: one independent noise curve per axis.
+def head_motion(n_frames: int, fps: float, seed: int, activity: np.ndarray | None = None,
+                start: int = 0) -> dict[int, np.ndarray]:
+    """Idle head FAPs 48-50 in AU for frames ``start .. start + n_frames``: one independent noise
+    curve per axis, continuous across calls (a stream may ask for it chunk by chunk).
 
     ``activity`` (0..1 per frame, e.g. speech) raises the amplitude up to 1.5x.
     """
-    t = np.arange(n_frames, dtype=np.float64) / fps
+    t = np.arange(start, start + n_frames, dtype=np.float64) / fps
     gain = 1.0 if activity is None else 1.0 + 0.5 * np.asarray(activity, dtype=np.float64)
     out = {}
     for axis, (fap_number, degrees) in enumerate(IDLE_AMPLITUDE_DEG.items()):

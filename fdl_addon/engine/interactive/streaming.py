@@ -42,7 +42,6 @@ _ALWAYS = columns(EYELIDS + EYEBALLS)          # the eye model drives these on e
 HOLDING = ("pursuit", "lookTo", "default")
 
 #: Frames of idle head noise computed at a time (the noise function starts at frame 0).
-_NOISE_BLOCK = 512
 
 
 @dataclass(frozen=True)
@@ -133,7 +132,6 @@ class StreamingEngine:
         self._expr_queue: deque[ExpressionEntry] = deque()
         self._pending: deque[tuple[int | None, list]] = deque()
         self._lock = threading.Lock()
-        self._noise: tuple[int, np.ndarray] | None = None
         self._record = record
         self._chunks: list[np.ndarray] = []
         self._last: FapFrame | None = None
@@ -268,15 +266,8 @@ class StreamingEngine:
 
     def _idle_head(self, start: int, n: int) -> np.ndarray:
         """Idle head FAPs 48-50 for frames ``start .. start + n`` of the continuous noise."""
-        out = np.empty((n, 3))
-        for i in range(n):
-            block, offset = divmod(start + i, _NOISE_BLOCK)
-            if self._noise is None or self._noise[0] != block:
-                first = block * _NOISE_BLOCK
-                noise = head_motion(first + _NOISE_BLOCK, self.fps, self.seed)
-                self._noise = (block, np.stack([noise[k][first:] for k in HEAD], axis=1))
-            out[i] = self._noise[1][offset]
-        return out
+        noise = head_motion(n, self.fps, self.seed, start=start)
+        return np.stack([noise[k] for k in HEAD], axis=1)
 
     def _mask(self, values: np.ndarray) -> np.ndarray:
         mask = np.abs(values) >= 0.5
