@@ -1,21 +1,8 @@
-"""Shared test helpers: paths to the repo, the shared interop files, and running the engine CLI."""
+"""Fixtures shared by the top-level tests."""
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-
-REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared"
-INTEROP = SHARED / "interop"
-SAMPLES = REPO / "sample_scenes"
-
-
-def run_engine(*args, cwd=None, timeout=120):
-    """Run ``python -m fdl_addon.engine ARGS`` and return the CompletedProcess."""
-    return subprocess.run([sys.executable, "-m", "fdl_addon.engine", *map(str, args)], cwd=cwd or REPO,
-                          capture_output=True, text=True, timeout=timeout)
 
 
 @pytest.fixture

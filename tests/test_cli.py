@@ -3,7 +3,7 @@
 import json
 import shutil
 
-from conftest import INTEROP, SAMPLES, run_engine
+from fdltest import INTEROP, SAMPLES, run_engine
 
 from fdl_addon.engine.fapfile import read_fap_file
 

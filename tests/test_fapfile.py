@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import INTEROP
+from fdltest import INTEROP
 
 from fdl_addon.engine.errors import FapFileError
 from fdl_addon.engine.fapfile import format_fap, parse_fap, read_fap_file, write_fap

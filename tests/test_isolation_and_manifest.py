@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from conftest import REPO
+from fdltest import REPO
 
 import fdl_addon.engine
 

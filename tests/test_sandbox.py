@@ -1,7 +1,7 @@
 """The Lua sandbox refuses system access, binary chunks, endless loops and memory bombs."""
 
 import pytest
-from conftest import run_engine
+from fdltest import run_engine
 
 from fdl_addon.engine.errors import FDLScriptError
 from fdl_addon.engine.sandbox import Sandbox

@@ -122,6 +122,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return EXIT_FAILURE
+    except BrokenPipeError:                      # output piped into `head` and the like
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silence the flush at exit
+        return EXIT_OK
     except Exception as exc:  # noqa: BLE001 - one line for the user, traceback on request
         if os.environ.get("FDL_DEBUG"):
             raise

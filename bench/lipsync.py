@@ -1,0 +1,187 @@
+"""Benchmark of the Lip-Sync module on speech with known word timing.
+
+Every utterance is made of words synthesised one at a time with espeak-ng (several voices and
+speeds), trimmed to their audible extent (amplitude above 1/50 of the word's peak) and joined
+with random known gaps (0-400 ms, some words abutting), over a white noise floor at -55 dBFS, so
+every word boundary is known to the sample. Printed: the median and 90th-percentile
+word-boundary error (ms); the share of p/b/m whose lips reach closure (and of f/v reaching
+lip-teeth contact) in the rendered mouth at 25 and 30 fps; the real-time factor of the alignment
+(WAV reading and resampling included; the one-off loading of the dictionary and acoustic model is
+reported separately).
+
+    .venv/bin/python bench/lipsync.py [--utterances 3] [--long]
+
+``--long`` also aligns a 10-minute recording and reports its real-time factor and peak memory.
+Targets: median <= 15 ms, p90 <= 30 ms, closure 100 %, real-time factor <= 0.05.
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+import wave
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from fdl_addon.engine.lipsync import LipSyncModule, align_files  # noqa: E402
+from fdl_addon.engine.lipsync.coarticulation import frame_times  # noqa: E402
+from fdl_addon.engine.visemes import viseme_table  # noqa: E402
+
+WORDS = ("bob moved five boxes of blue paper over the river before noon people make maybe from very "
+         "vote view food move music phone mouth both baby puppy happy summer window water morning "
+         "evening family number open simple about above between problem possible table garden yellow "
+         "orange purple brown simple smooth moon soup room wolf woman warm thumb lamb jump camp "
+         "stop map ship fish leaf wave love cave movie seven twelve ninety power flower pool "
+         "rubber bubble umbrella mother father brother forever").split()
+VOICES = ("en-us", "en-us+f3", "en-gb", "en-us+m3")
+SPEEDS = (140, 175, 220)
+GAPS = (0.0, 0.0, 0.04, 0.08, 0.15, 0.25, 0.4)
+RATE = 22050
+TRIM = 0.02                # a word is where its amplitude exceeds this share of its peak
+NOISE_DBFS = -55.0         # white noise floor under the whole utterance
+
+
+def synth(word: str, voice: str, speed: int, tmp: Path) -> np.ndarray:
+    """One word from espeak-ng, trimmed to where it is audible: 1/50 of its peak amplitude (-34 dB)."""
+    out = tmp / "word.wav"
+    subprocess.run(["espeak-ng", "-v", voice, "-s", str(speed), "-w", str(out), word], check=True)
+    with wave.open(str(out)) as w:
+        x = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2").astype(np.float64) / 32768.0
+        assert w.getframerate() == RATE
+    loud = np.flatnonzero(np.abs(x) > np.abs(x).max() * TRIM)
+    return x[loud[0]:loud[-1] + 1]
+
+
+def utterance(rng: random.Random, voice: str, speed: int, tmp: Path, n_words: int):
+    """(samples, [(word, start, end)]) with known boundaries."""
+    words = [rng.choice(WORDS) for _ in range(n_words)]
+    pieces, truth, t = [np.zeros(int(0.3 * RATE))], [], 0.3
+    for k, word in enumerate(words):
+        x = synth(word, voice, speed, tmp)
+        truth.append((word, t, t + len(x) / RATE))
+        pieces.append(x)
+        t += len(x) / RATE
+        gap = 0.3 if k == n_words - 1 else rng.choice(GAPS)
+        pieces.append(np.zeros(int(round(gap * RATE))))
+        t += int(round(gap * RATE)) / RATE
+    samples = np.concatenate(pieces)
+    samples += np.random.default_rng(rng.randrange(1 << 30)).normal(0, 10 ** (NOISE_DBFS / 20), len(samples))
+    return samples, truth
+
+
+def write_wav(path: Path, samples: np.ndarray) -> None:
+    with wave.open(str(path), "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(RATE)
+        w.writeframes(np.clip(np.round(samples * 32767), -32768, 32767).astype("<i2").tobytes())
+
+
+def core_frames(start: float, end: float, times: np.ndarray) -> np.ndarray:
+    inside = np.flatnonzero((times >= start) & (times < end))
+    return inside if len(inside) else np.array([int(np.argmin(np.abs(times - (start + end) / 2)))])
+
+
+def mouth_checks(module: LipSyncModule, fps: float, fv_target: float) -> tuple[int, int, int, int]:
+    """(bilabials closed, bilabials, f/v in contact, f/v) in the rendered mouth at ``fps``."""
+    n = module.n_frames(fps)
+    values = module.render(n, fps, 0).values
+    times = frame_times(n, fps)
+    gap = -(values[:, 3] + values[:, 4])                 # FAP 4 lowers the upper lip, 5 raises the lower
+    closed = total = contact = fv = 0
+    for p in module.alignment.phones:
+        if p.phoneme in ("P", "B", "M"):
+            total += 1
+            closed += bool(gap[core_frames(p.start, p.end, times)].min() <= 0.0)
+        elif p.phoneme in ("F", "V"):
+            fv += 1
+            contact += bool(values[core_frames(p.start, p.end, times), 4].max() >= 0.9 * fv_target)
+    return closed, total, contact, fv
+
+
+def run(args) -> None:
+    rng = random.Random(args.seed)
+    errors, durations, align_time = [], 0.0, 0.0
+    checks = {25: np.zeros(4, int), 30: np.zeros(4, int)}
+    fv_target = viseme_table()[2, 4]
+    with tempfile.TemporaryDirectory() as tmpdir:
+        tmp = Path(tmpdir)
+        t0 = time.perf_counter()
+        warm = tmp / "warm.wav"
+        write_wav(warm, utterance(rng, "en-us", 175, tmp, 3)[0])
+        (tmp / "warm.txt").write_text("hello")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            align_files(warm, tmp / "warm.txt")
+        print(f"one-off start-up (dictionary, acoustic model): {time.perf_counter() - t0:.2f} s")
+        n_utt = 0
+        for voice in VOICES:
+            for speed in SPEEDS:
+                for _ in range(args.utterances):
+                    samples, truth = utterance(rng, voice, speed, tmp, rng.randint(6, 12))
+                    wav, txt = tmp / f"u{n_utt}.wav", tmp / f"u{n_utt}.txt"
+                    write_wav(wav, samples)
+                    txt.write_text(" ".join(w for w, _, _ in truth))
+                    module = LipSyncModule(wav, txt)
+                    t = time.perf_counter()
+                    alignment = module.alignment
+                    align_time += time.perf_counter() - t
+                    durations += len(samples) / RATE
+                    found = alignment.words()
+                    assert [w for _, w, _, _ in found] == [w for w, _, _ in truth], "word lost"
+                    for (_, _, s, e), (_, ts, te) in zip(found, truth, strict=True):
+                        errors += [abs(s - ts) * 1000, abs(e - te) * 1000]
+                    for fps in checks:
+                        checks[fps] += mouth_checks(module, fps, fv_target)
+                    n_utt += 1
+    errors = np.array(errors)
+    print(f"utterances: {n_utt} ({len(VOICES)} voices x {len(SPEEDS)} speeds), {durations:.1f} s of speech, "
+          f"{len(errors)} word boundaries")
+    print(f"word-boundary error: median {np.median(errors):.1f} ms, p90 {np.percentile(errors, 90):.1f} ms, "
+          f"mean {errors.mean():.1f} ms, max {errors.max():.0f} ms")
+    for fps, (closed, total, contact, fv) in checks.items():
+        print(f"{fps} fps: bilabial closure {closed}/{total} = {100 * closed / max(total, 1):.1f} %, "
+              f"f/v lip-teeth contact {contact}/{fv} = {100 * contact / max(fv, 1):.1f} %")
+    print(f"real-time factor (alignment incl. WAV reading): {align_time / durations:.4f}")
+    if args.long:
+        long_run(rng)
+
+
+def long_run(rng: random.Random) -> None:
+    """A 10-minute recording: real-time factor and peak memory."""
+    with tempfile.TemporaryDirectory() as tmpdir:
+        tmp = Path(tmpdir)
+        text = " ".join(rng.choice(WORDS) + ("." if rng.random() < 0.12 else "") for _ in range(1700))
+        (tmp / "long.txt").write_text(text)
+        subprocess.run(["espeak-ng", "-v", "en-us", "-s", "165", "-w", str(tmp / "long.wav"), "-f",
+                        str(tmp / "long.txt")], check=True)
+        with wave.open(str(tmp / "long.wav")) as w:
+            duration = w.getnframes() / w.getframerate()
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        t = time.perf_counter()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            alignment = align_files(tmp / "long.wav", tmp / "long.txt")
+        elapsed = time.perf_counter() - t
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        print(f"long recording: {duration / 60:.1f} min, {len(alignment.words())} words aligned in "
+              f"{elapsed:.1f} s "
+              f"(real-time factor {elapsed / duration:.4f}), peak memory {peak:.0f} MB "
+              f"(before: {before:.0f} MB), warnings: {len(caught)}")
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--utterances", type=int, default=3, help="utterances per voice and speed")
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--long", action="store_true", help="also align a 10-minute recording")
+    run(parser.parse_args())

@@ -1,0 +1,240 @@
+"""Reading speech recordings: any PCM or float WAV -> mono 16 kHz float samples for the aligner.
+
+The RIFF parser is our own (the standard ``wave`` module knows neither float nor extensible WAVs):
+8-bit unsigned, 16/24/32-bit signed and 32/64-bit float samples, any number of channels (mixed
+down to mono), 8-192 kHz. Samples are decoded block by block straight from a memory map and
+resampled with a windowed-sinc polyphase filter, so memory stays proportional to the 16 kHz result
+(about 38 MB for ten minutes) whatever the source format. Files that are not WAVs, are empty,
+truncated or silent raise :class:`AudioError` naming the file.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+from dataclasses import dataclass
+from functools import lru_cache
+from math import gcd
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import AudioError
+
+#: The rate PocketSphinx's US-English acoustic model expects.
+ALIGN_RATE = 16000
+MIN_RATE, MAX_RATE = 8000, 192000
+#: A recording whose loudest 20 ms stays below this level (dB full scale) counts as silent.
+SILENCE_DBFS = -60.0
+
+_PCM, _FLOAT, _EXTENSIBLE = 1, 3, 0xFFFE
+_ENCODINGS = {2: "Microsoft ADPCM", 6: "A-law", 7: "mu-law", 0x11: "IMA ADPCM", 0x55: "MP3"}
+_BLOCK = 1 << 16          # output samples per resampling block
+_ZEROS = 12               # sinc zero crossings on each side of the resampling kernel
+
+
+@dataclass(frozen=True)
+class WavFormat:
+    """What a WAV header says about its samples."""
+
+    encoding: int          # _PCM or _FLOAT
+    channels: int
+    rate: int
+    bits: int              # container bits per sample
+    data_offset: int
+    n_frames: int
+
+    @property
+    def frame_bytes(self) -> int:
+        return self.channels * self.bits // 8
+
+
+@dataclass(frozen=True, eq=False)
+class Audio:
+    """A recording as the aligner needs it: mono float32 samples in [-1, 1] at ``rate``."""
+
+    samples: np.ndarray
+    rate: int
+    path: Path
+    source_rate: int
+    source_channels: int
+
+    @property
+    def duration(self) -> float:
+        return len(self.samples) / self.rate
+
+
+def _fail(path, message: str) -> AudioError:
+    return AudioError(message, path)
+
+
+def read_header(path: str | os.PathLike) -> WavFormat:
+    """Parse the RIFF chunks of a WAV file; AudioError for anything we cannot decode."""
+    try:
+        size = os.path.getsize(path)
+        with open(path, "rb") as fh:
+            head = fh.read(12)
+            if size == 0:
+                raise _fail(path, "the file is empty")
+            if len(head) < 12 or head[:4] not in (b"RIFF", b"RF64") or head[8:12] != b"WAVE":
+                raise _fail(path, "not a WAV file (no RIFF/WAVE header)")
+            if head[:4] == b"RF64":
+                raise _fail(path, "RF64 (64-bit) WAV files are not supported; convert to a plain WAV")
+            fmt = data = None
+            pos = 12
+            while pos + 8 <= size:
+                fh.seek(pos)
+                chunk_id, chunk_size = struct.unpack("<4sI", fh.read(8))
+                if chunk_id == b"fmt ":
+                    fmt = fh.read(min(chunk_size, 40))
+                elif chunk_id == b"data":
+                    data = (pos + 8, chunk_size)
+                    if fmt is not None:
+                        break
+                pos += 8 + chunk_size + (chunk_size & 1)
+    except OSError as exc:
+        raise _fail(path, f"cannot read file: {exc.strerror}") from None
+    if fmt is None or len(fmt) < 16:
+        raise _fail(path, "no format ('fmt ') chunk: not a usable WAV file")
+    if data is None:
+        raise _fail(path, "no 'data' chunk: the file holds no audio (truncated?)")
+    tag, channels, rate, _, _, bits = struct.unpack("<HHIIHH", fmt[:16])
+    if tag == _EXTENSIBLE:
+        if len(fmt) < 40:
+            raise _fail(path, "truncated extensible format chunk")
+        tag = struct.unpack("<H", fmt[24:26])[0]
+    if tag not in (_PCM, _FLOAT):
+        name = _ENCODINGS.get(tag, f"format tag {tag}")
+        raise _fail(path, f"unsupported WAV encoding ({name}); convert it to PCM or float")
+    if (tag == _PCM and bits not in (8, 16, 24, 32)) or (tag == _FLOAT and bits not in (32, 64)):
+        kind = "PCM" if tag == _PCM else "float"
+        raise _fail(path, f"unsupported sample size: {bits}-bit {kind}")
+    if channels < 1:
+        raise _fail(path, "the format chunk declares no channels")
+    if not MIN_RATE <= rate <= MAX_RATE:
+        raise _fail(path, f"sample rate {rate} Hz is outside the supported {MIN_RATE}-{MAX_RATE} Hz")
+    offset, declared = data
+    available = size - offset
+    if declared in (0, 0xFFFFFFFF) and available > 0:
+        declared = available               # streaming writers leave the size unset
+    if declared > available:
+        frame = channels * bits // 8
+        raise _fail(path, f"truncated: the header promises {declared // frame / rate:.2f} s of audio, "
+                          f"the file holds {max(available, 0) // frame / rate:.2f} s")
+    n_frames = declared // (channels * bits // 8)
+    if n_frames == 0:
+        raise _fail(path, "the file contains no audio samples")
+    return WavFormat(tag, channels, rate, bits, offset, n_frames)
+
+
+def _decode(raw: np.ndarray, fmt: WavFormat) -> np.ndarray:
+    """Interleaved little-endian bytes -> mono float64 in [-1, 1] (channels averaged)."""
+    if fmt.encoding == _FLOAT:
+        x = raw.view("<f4" if fmt.bits == 32 else "<f8").astype(np.float64)
+        x[~np.isfinite(x)] = 0.0
+    elif fmt.bits == 8:
+        x = (raw.astype(np.float64) - 128.0) / 128.0
+    elif fmt.bits == 16:
+        x = raw.view("<i2") / 32768.0
+    elif fmt.bits == 24:
+        b = raw.reshape(-1, 3).astype(np.int32)
+        v = b[:, 0] | (b[:, 1] << 8) | (b[:, 2] << 16)
+        x = np.where(v >= 1 << 23, v - (1 << 24), v) / float(1 << 23)
+    else:
+        x = raw.view("<i4") / 2147483648.0
+    if fmt.channels > 1:
+        x = x.reshape(-1, fmt.channels).mean(axis=1)
+    return x
+
+
+class _Source:
+    """Random access to the decoded mono samples of a WAV, zero outside the file."""
+
+    def __init__(self, path, fmt: WavFormat):
+        self.fmt = fmt
+        self.bytes = np.memmap(path, dtype=np.uint8, mode="r", offset=fmt.data_offset,
+                               shape=(fmt.n_frames * fmt.frame_bytes,))
+
+    def read(self, start: int, stop: int) -> np.ndarray:
+        n = self.fmt.n_frames
+        lo, hi = max(start, 0), min(stop, n)
+        out = np.zeros(stop - start)
+        if hi > lo:
+            fb = self.fmt.frame_bytes
+            out[lo - start:hi - start] = _decode(np.array(self.bytes[lo * fb:hi * fb]), self.fmt)
+        return out
+
+
+@lru_cache(maxsize=8)
+def _kernel(up: int, down: int) -> tuple[np.ndarray, int]:
+    """Polyphase windowed-sinc taps (phases, 2K) for resampling by up/down, and K."""
+    cutoff = min(1.0, up / down) * 0.92                # leave room for the transition band
+    half = int(np.ceil(_ZEROS / cutoff))
+    phases = up if up <= 4096 else 4096
+    frac = np.arange(phases)[:, None] / phases        # output position minus the base input index
+    offsets = np.arange(-half + 1, half + 1)[None, :]
+    dist = offsets - frac
+    window = np.i0(8.0 * np.sqrt(np.clip(1.0 - (dist / half) ** 2, 0.0, 1.0))) / np.i0(8.0)
+    taps = cutoff * np.sinc(cutoff * dist) * window
+    taps /= taps.sum(axis=1, keepdims=True)
+    return taps.astype(np.float32), half
+
+
+def _resampled(source: _Source, rate_in: int, rate_out: int) -> np.ndarray:
+    n_in = source.fmt.n_frames
+    if rate_in == rate_out:
+        return np.concatenate([source.read(a, min(a + _BLOCK, n_in)).astype(np.float32)
+                               for a in range(0, n_in, _BLOCK)])
+    g = gcd(rate_in, rate_out)
+    up, down = rate_out // g, rate_in // g
+    taps, half = _kernel(up, down)
+    n_out = int(n_in * up // down)
+    out = np.empty(n_out, dtype=np.float32)
+    offsets = np.arange(-half + 1, half + 1)
+    for a in range(0, n_out, _BLOCK):
+        n = np.arange(a, min(a + _BLOCK, n_out), dtype=np.int64)
+        base = (n * down) // up
+        phase = (n * down) % up
+        if up > len(taps):
+            phase = phase * len(taps) // up
+        first = int(base[0]) - half + 1
+        x = source.read(first, int(base[-1]) + half + 1).astype(np.float32)
+        idx = (base - first)[:, None] + offsets[None, :]
+        out[a:a + len(n)] = np.einsum("ij,ij->i", x[idx], taps[phase])
+    return out
+
+
+def read_wav(path: str | os.PathLike, rate: int = ALIGN_RATE) -> Audio:
+    """The recording at ``path`` as mono float32 at ``rate``, DC removed; AudioError if unusable."""
+    path = Path(path)
+    fmt = read_header(path)
+    samples = _resampled(_Source(path, fmt), fmt.rate, rate)
+    if len(samples) == 0:
+        raise _fail(path, "the file contains no audio samples")
+    samples -= samples.mean(dtype=np.float64)
+    loudest = peak_level(samples, rate)
+    if loudest < SILENCE_DBFS:
+        raise _fail(path, f"the recording is silent (loudest level {loudest:.0f} dBFS)")
+    return Audio(samples, rate, path, fmt.rate, fmt.channels)
+
+
+def peak_level(samples: np.ndarray, rate: int, window: float = 0.02) -> float:
+    """Level of the loudest ``window``-long stretch, in dB full scale."""
+    n = max(1, int(rate * window))
+    usable = len(samples) // n * n
+    if usable == 0:
+        rms = float(np.sqrt(np.mean(np.square(samples, dtype=np.float64))))
+    else:
+        rms = float(np.sqrt(np.square(samples[:usable].reshape(-1, n), dtype=np.float64).mean(axis=1)).max())
+    return 20.0 * np.log10(max(rms, 1e-12))
+
+
+def pcm_gain(samples: np.ndarray) -> float:
+    """Gain that brings a quiet (or clipping float) recording to a usable 16-bit level."""
+    peak = float(np.max(np.abs(samples))) if len(samples) else 0.0
+    return 0.9 / peak if peak > 0 and (peak < 0.25 or peak > 1.0) else 1.0
+
+
+def to_pcm16(samples: np.ndarray, gain: float = 1.0) -> bytes:
+    """Samples as 16-bit little-endian PCM bytes, as PocketSphinx reads them."""
+    return np.clip(np.round(samples * (gain * 32767.0)), -32768, 32767).astype("<i2").tobytes()

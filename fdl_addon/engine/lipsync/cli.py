@@ -1,0 +1,105 @@
+"""The ``align`` subcommand: speech + transcript -> phoneme TSV (and optionally a viseme script).
+
+``python -m fdl_addon.engine align SPEECH.wav TRANSCRIPT.txt --phonemes OUT.tsv [--visemes OUT.lua]
+[--fps 25]``. The TSV has the header ``start end phoneme word`` (tab-separated), one row per
+phoneme, seconds with millisecond precision, ARPAbet without stress digits, ``SIL`` for silence,
+the transcript word in its own spelling (empty for silence); UTF-8. The viseme script is the FDL
+``Sentence = {...}`` table at ``--fps``. Both are written atomically, and only after the
+alignment succeeded. A transcript that does not match the audio gives a warning, not an error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+from pathlib import Path
+
+from ..errors import FDLInputError
+from .timeline import Alignment
+
+
+def format_tsv(alignment: Alignment) -> str:
+    """The phoneme table as TSV text (times rounded to the millisecond, rows stay contiguous)."""
+    rows = ["start\tend\tphoneme\tword"]
+    for p in alignment.phones:
+        start, end = round(p.start, 3), round(p.end, 3)
+        if end <= start:
+            continue
+        word = p.word.replace("\t", " ")
+        rows.append(f"{start:.3f}\t{end:.3f}\t{p.phoneme}\t{word}")
+    return "\n".join(rows) + "\n"
+
+
+def write_text_atomic(path: str | os.PathLike, text: str) -> None:
+    """Like ``fapfile.write_atomic`` but UTF-8 (transcript spellings may not be ASCII)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def _fps(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text}") from None
+    if not 0 < value <= 240:
+        raise argparse.ArgumentTypeError(f"must be between 0 and 240, got {text}")
+    return value
+
+
+def _check_output(path: Path) -> None:
+    if path.is_dir():
+        raise FDLInputError("output is a directory; give a file name", path)
+    if not path.parent.is_dir():
+        raise FDLInputError("output folder does not exist", path.parent)
+
+
+def cmd_align(args) -> int:
+    from .align import align_files
+    from .phonemes import viseme_segments
+    from .script import format_script, n_frames_for, viseme_entries
+
+    outputs = [Path(args.phonemes)] + ([Path(args.visemes)] if args.visemes else [])
+    for out in outputs:
+        _check_output(out)
+    for given in (args.speech, args.transcript):
+        if not Path(given).is_file():
+            raise FDLInputError("file not found", given)
+    alignment = align_files(args.speech, args.transcript)
+    tsv = format_tsv(alignment)
+    script = None
+    if args.visemes:
+        total = n_frames_for(alignment.duration, args.fps)
+        entries = viseme_entries(viseme_segments(alignment.phones), args.fps, total)
+        script = format_script(entries, f"Viseme script of {Path(args.speech).name}: {total} frames at "
+                                        f"{args.fps:g} fps ({alignment.duration:.3f} s)")
+    write_text_atomic(outputs[0], tsv)
+    if script is not None:
+        write_text_atomic(outputs[1], script)
+    words = len(alignment.words())
+    print(f"aligned {words} words, {len(alignment.phones)} phonemes over {alignment.duration:.2f} s -> "
+          + ", ".join(str(o) for o in outputs))
+    return 0
+
+
+def add_align_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``align`` on an argparse subparsers object."""
+    parser = subparsers.add_parser("align", help="align speech with its transcript (phonemes, visemes)",
+                                   description="Force-align a speech recording with its transcript.")
+    parser.add_argument("speech", metavar="SPEECH.wav", help="the recording (PCM or float WAV)")
+    parser.add_argument("transcript", metavar="TRANSCRIPT.txt", help="what is said, as plain text")
+    parser.add_argument("--phonemes", required=True, metavar="OUT.tsv", help="phoneme table to write")
+    parser.add_argument("--visemes", metavar="OUT.lua", help="also write the FDL viseme script")
+    parser.add_argument("--fps", type=_fps, default=25.0, help="frame rate of the viseme script (25)")
+    parser.set_defaults(func=cmd_align)
+    return parser

@@ -1,0 +1,99 @@
+"""ARPAbet phonemes (39 + SIL) -> MPEG-4 visemes 0..14, as timed viseme segments.
+
+The table follows the MPEG-4 viseme classes (``shared/reference``). The paper's 41 CSLU phonemes
+map onto the same 39 (+ silence). Choices where the standard leaves room:
+
+- Diphthongs are split 60 % / 40 % of their duration into two visemes: AW a->u, AY a->i,
+  EY e->i, OW o->u, OY o->i.
+- HH has no mouth shape of its own: it takes the viseme of the following vowel (the lips are
+  already shaping it), or of the previous phone before a consonant or pause, and it gets almost no
+  dominance in coarticulation.
+- AH has no stress marks in PocketSphinx's dictionary, so duration decides: 90 ms or longer is the
+  open STRUT vowel ("a"), shorter is a reduced schwa ("e", half dominance).
+- NG is velar like K/G ("kg"); ER is r-coloured ("r"); W is rounded ("u"); Y is spread ("i");
+  AE is open ("a"); AO is "o"; UH and UW are "u".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .timeline import SIL, Phone
+
+#: Monophthong (and consonant) -> MPEG-4 viseme number.
+VISEME_OF = {
+    SIL: 0, "P": 1, "B": 1, "M": 1, "F": 2, "V": 2, "TH": 3, "DH": 3, "T": 4, "D": 4,
+    "K": 5, "G": 5, "NG": 5, "CH": 6, "JH": 6, "SH": 6, "ZH": 6, "S": 7, "Z": 7, "N": 8, "L": 8,
+    "R": 9, "ER": 9, "AA": 10, "AE": 10, "AH": 10, "EH": 11, "IH": 12, "IY": 12, "Y": 12,
+    "AO": 13, "UH": 14, "UW": 14, "W": 14,
+}
+#: Diphthong -> (first viseme, second viseme), split at :data:`DIPHTHONG_SPLIT`.
+DIPHTHONGS = {"AW": (10, 14), "AY": (10, 12), "EY": (11, 12), "OW": (13, 14), "OY": (13, 12)}
+DIPHTHONG_SPLIT = 0.6
+#: AH shorter than this (seconds) is a reduced schwa.
+SCHWA_MAX = 0.09
+VOWEL_VISEMES = frozenset(range(10, 15))
+BILABIAL, LABIODENTAL = 1, 2
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One viseme held over [start, end) seconds; ``strength`` scales its dominance."""
+
+    start: float
+    end: float
+    viseme: int
+    phoneme: str = ""
+    strength: float = 1.0
+
+    @property
+    def duration(self) -> float:
+        return self.end - self.start
+
+    @property
+    def centre(self) -> float:
+        return 0.5 * (self.start + self.end)
+
+
+def _base_viseme(phone: Phone) -> int | None:
+    if phone.phoneme == "HH":
+        return None
+    if phone.phoneme in DIPHTHONGS:
+        return DIPHTHONGS[phone.phoneme][0]
+    if phone.phoneme == "AH" and phone.end - phone.start < SCHWA_MAX:
+        return 11
+    return VISEME_OF.get(phone.phoneme, 0)
+
+
+def viseme_segments(phones: list[Phone] | tuple[Phone, ...]) -> list[Segment]:
+    """Viseme segments of an aligned phoneme timeline (diphthongs split, HH resolved)."""
+    segments: list[Segment] = []
+    for i, p in enumerate(phones):
+        if p.phoneme in DIPHTHONGS:
+            first, second = DIPHTHONGS[p.phoneme]
+            cut = p.start + DIPHTHONG_SPLIT * (p.end - p.start)
+            segments += [Segment(p.start, cut, first, p.phoneme), Segment(cut, p.end, second, p.phoneme)]
+            continue
+        viseme = _base_viseme(p)
+        strength = 1.0
+        if viseme is None:                                     # HH
+            nxt = _base_viseme(phones[i + 1]) if i + 1 < len(phones) else None
+            prev = segments[-1].viseme if segments else 0
+            viseme = nxt if nxt in VOWEL_VISEMES else prev
+            strength = 0.05
+        elif p.phoneme == "AH" and viseme == 11:
+            strength = 0.5
+        segments.append(Segment(p.start, p.end, viseme, p.phoneme, strength))
+    return segments
+
+
+def merged(segments: list[Segment]) -> list[Segment]:
+    """Neighbouring segments of the same viseme joined (as a viseme script shows them)."""
+    out: list[Segment] = []
+    for s in segments:
+        if out and out[-1].viseme == s.viseme:
+            last = out[-1]
+            out[-1] = Segment(last.start, s.end, s.viseme, last.phoneme, max(last.strength, s.strength))
+        else:
+            out.append(s)
+    return out
