@@ -120,3 +120,13 @@ def test_idle_noise_continues_across_chunks():
     first, second = head_motion(300, 25, 5), head_motion(500, 25, 5, start=300)
     for n in HEAD:
         assert np.allclose(np.concatenate([first[n], second[n]]), whole[n])
+
+
+def test_override_pins_lip_closure_against_an_open_expression():
+    e = _track(4, {5: -330.0, 4: -60.0})
+    v = _track(4, {5: 40.0, 4: 40.0})
+    v.override = np.zeros((4, 68))
+    v.override[2, [3, 4]] = 1.0
+    out = synchronise(4, 25, expression=e, mouth=v, idle_head=False)
+    assert out.column(5)[0] == pytest.approx((-330 + 3 * 40) / 4)
+    assert out.column(5)[2] == pytest.approx(40.0) and out.column(4)[2] == pytest.approx(40.0)

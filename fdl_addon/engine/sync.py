@@ -12,7 +12,7 @@ The paper's three conflict rules, made continuous by the Tracks' weights:
    subtle idle motion (on top of any head pose an expression holds), cross-faded by the weight.
 
 A FAP driven by a single module passes through unchanged; other FAPs driven by several modules
-add up.
+add up. Finally a Track's ``override`` pins FAPs to its own values (the lips at a p/b/m closure).
 """
 
 from __future__ import annotations
@@ -59,6 +59,11 @@ def synchronise(n_frames: int, fps: float, *, expression: Track | None = None, m
         closed = np.array([CLOSED_LIDS[n] for n in EYELIDS])
         lids += np.clip(y.blink, 0.0, 1.0)[:, None] * (closed - lids)
     values[:, _LIDS] = lids
+
+    for t in tracks:                                  # hard constraints (lip closures) win
+        if t.override is not None:
+            w = np.clip(t.override, 0.0, 1.0)
+            values += w * (t.values - values)
 
     base = e.values[:, _HEAD] + v.values[:, _HEAD]
     if idle_head:

@@ -25,6 +25,10 @@ class Track:
     weight: np.ndarray                 # (n, 68) float64 in [0, 1]
     #: Eye module only: eyelid closure by blinks, 0 (open) .. 1 (shut), applied after blending.
     blink: np.ndarray | None = field(default=None)
+    #: Hard constraints, (n, 68) in [0, 1]: after blending, a FAP moves this far toward this Track's
+    #: own value (the lip-sync module pins p/b/m closures and f/v contacts this way, so an
+    #: expression's open mouth cannot keep the lips apart).
+    override: np.ndarray | None = field(default=None)
 
     def __post_init__(self):
         self.values = np.asarray(self.values, dtype=np.float64)
@@ -35,6 +39,10 @@ class Track:
             self.blink = np.asarray(self.blink, dtype=np.float64)
             if self.blink.shape != (len(self.values),):
                 raise ValueError("blink must have one value per frame")
+        if self.override is not None:
+            self.override = np.asarray(self.override, dtype=np.float64)
+            if self.override.shape != self.values.shape:
+                raise ValueError("override must have the shape of values")
 
     @classmethod
     def empty(cls, n_frames: int) -> Track:
@@ -57,11 +65,21 @@ class Track:
         if n == n_frames:
             return self
         if n > n_frames:
-            blink = None if self.blink is None else self.blink[:n_frames]
-            return Track(self.values[:n_frames], self.weight[:n_frames], blink)
-        pad = np.zeros((n_frames - n, NUM_FAPS))
-        blink = None if self.blink is None else np.concatenate([self.blink, np.zeros(n_frames - n)])
-        return Track(np.vstack([self.values, pad]), np.vstack([self.weight, pad]), blink)
+            cut = slice(0, n_frames)
+            return Track(self.values[cut], self.weight[cut], _cut(self.blink, cut), _cut(self.override, cut))
+        pad = n_frames - n
+        return Track(_pad(self.values, pad), _pad(self.weight, pad), _pad(self.blink, pad), _pad(self.override, pad))
+
+
+def _cut(a, cut):
+    return None if a is None else a[cut]
+
+
+def _pad(a, count):
+    """``a`` followed by ``count`` zero frames (None stays None)."""
+    if a is None:
+        return None
+    return np.concatenate([a, np.zeros((count,) + a.shape[1:])])
 
 
 class FapModule(Protocol):
