@@ -1,0 +1,317 @@
+"""The baker: a FAP stream -> keyframes on a rig's shape keys (the Key datablock) and bones.
+
+Values are turned into shape-key weights and bone rotations with numpy (:func:`plan_channels`), then
+written one F-curve at a time with ``keyframe_points.add`` + ``foreach_set`` through
+:mod:`.action_api`. Everything that can fail (map, feature points, FAPU, missing keys or bones) is
+checked before the first write, so bad input leaves the scene as it was.
+
+The baker writes an action of its own, ``FDL <mesh>``, with one slot for the Key datablock
+(id type 'KEY') and one for the armature object; other animation on the rig is left alone and baking
+again replaces only the curves written before. Scene frame rate and frame range follow the stream.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import bpy
+import numpy as np
+
+from ..engine import faps
+from ..engine.stream import FapStream
+from . import action_api, calibrate, quat, rigmap
+from .calibrate import BonePlan, Calibration, ChainPlan
+from .rigmap import RigError
+
+#: Inner-lip FAP -> outer-lip partner (Xface's rule: a FAP set on only one contour drives both).
+LIP_PAIRS = {4: 51, 5: 52, 6: 53, 7: 54, 8: 55, 9: 56, 10: 57, 11: 58, 12: 59, 13: 60}
+#: Custom property on the mesh naming the action its last bake wrote.
+ACTION_PROP = "fdl_action"
+#: Values further than this (FAP units) beyond a target's range count as clamped.
+CLAMP_TOLERANCE = 0.5
+
+
+@dataclass
+class Channels:
+    """Per-frame values for every channel the baker writes."""
+
+    keys: dict[str, np.ndarray] = field(default_factory=dict)        # shape key -> weights
+    rotations: dict[str, np.ndarray] = field(default_factory=dict)   # bone -> (n, 4) quaternions
+    locations: dict[str, np.ndarray] = field(default_factory=dict)   # bone -> (n, 3)
+    clamped: dict[int, tuple[int, float, float]] = field(default_factory=dict)  # FAP -> (frames, lo, hi)
+
+
+@dataclass
+class BakeReport:
+    action: str
+    frame_start: int
+    frame_end: int
+    fps: float
+    curves: int
+    keyframes: int
+    baked: list[int]
+    unmapped: list[int]
+    clamped: dict[int, tuple[int, float, float]]
+    placement: str = "active"
+
+    @property
+    def warnings(self) -> list[str]:
+        """Readable warnings, each FAP listed once (never per frame)."""
+        out = []
+        if self.unmapped:
+            names = ", ".join(f"{n} {faps.fap(n).name}" for n in self.unmapped)
+            out.append(f"the rig does not map FAP(s) {names}: they are not baked")
+        for n, (count, lo, hi) in sorted(self.clamped.items()):
+            out.append(f"FAP {n} {faps.fap(n).name}: {count} frame(s) beyond the rig's range "
+                       f"[{lo:.0f}, {hi:.0f}] were clamped")
+        if self.placement == "nla":
+            out.append(f"another action is active on the rig; the bake plays from the NLA track "
+                       f"{action_api.NLA_TRACK!r} beneath it")
+        return out
+
+
+def used_faps(stream: FapStream) -> set[int]:
+    """Low-level FAPs the stream sets in some frame (masked or non-zero)."""
+    used = np.flatnonzero(stream.mask.any(axis=0) | (stream.values != 0).any(axis=0)) + 1
+    return {int(n) for n in used}
+
+
+def pair_lips(stream: FapStream) -> FapStream:
+    """Copy each inner-lip FAP to its outer-lip partner (and back) where only one of them is set."""
+    used = used_faps(stream)
+    out = stream
+    for inner, outer in LIP_PAIRS.items():
+        src, dst = (inner, outer) if inner in used and outer not in used else \
+            (outer, inner) if outer in used and inner not in used and inner not in (12, 13) else (0, 0)
+        if src:
+            if out is stream:
+                out = stream.copy()
+            out.values[:, dst - 1] = out.values[:, src - 1]
+            out.mask[:, dst - 1] = out.mask[:, src - 1]
+    return out
+
+
+def chain_weights(values: np.ndarray, plan: ChainPlan) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """Key weights (n, m) for one chain, a mask of clamped frames and the chain's FAP range."""
+    v = np.asarray(values, float)
+    if plan.side == "pos":
+        a, sign = np.maximum(v, 0.0), 1.0
+    elif plan.side == "neg":
+        a, sign = np.maximum(-v, 0.0), 1.0
+    else:
+        a, sign = np.abs(v), np.sign(v)
+    at = plan.at
+    m = len(at)
+    knots = np.concatenate([[0.0], at])
+    seg = np.clip(np.searchsorted(knots, a, side="right") - 1, 0, m - 1)
+    t = np.clip((a - knots[seg]) / (knots[seg + 1] - knots[seg]), 0.0, 1.0)
+    w = np.zeros((len(v), m))
+    rows = np.arange(len(v))
+    w[rows, seg] = t
+    has_prev = seg > 0
+    w[rows[has_prev], seg[has_prev] - 1] = 1.0 - t[has_prev]
+    over = a > at[-1]
+    w[over, :] = 0.0
+    w[over, m - 1] = a[over] / at[-1]
+    w = w * (sign[:, None] if np.ndim(sign) else sign)
+    lo = plan.slider_min if plan.side == "both" else 0.0
+    hi = plan.slider_max
+    last = w[:, m - 1]
+    tol = CLAMP_TOLERANCE / at[-1]
+    clamped = (last > hi + tol) | (last < lo - tol)
+    w[:, m - 1] = np.clip(last, lo, hi)
+    if plan.side == "neg":
+        fap_range = (-hi * at[-1], 0.0)
+    elif plan.side == "pos":
+        fap_range = (0.0, hi * at[-1])
+    else:
+        fap_range = (lo * at[-1], hi * at[-1])
+    return w, clamped, fap_range[0], fap_range[1]
+
+
+def plan_channels(cal: Calibration, stream: FapStream, faps_to_bake) -> Channels:
+    """Turn FAP values into channel values (pure numpy; nothing in Blender changes)."""
+    n = stream.n_frames
+    ch = Channels()
+    ranges: dict[int, list] = {}
+    bone_terms: dict[str, list[BonePlan]] = {}
+    for number in sorted(faps_to_bake):
+        values = stream.column(number)
+        for plan in cal.plans.get(number, []):
+            if isinstance(plan, ChainPlan):
+                w, clamped, lo, hi = chain_weights(values, plan)
+                for j, name in enumerate(plan.names):
+                    ch.keys[name] = ch.keys.get(name, 0.0) + w[:, j]
+                r = ranges.setdefault(number, [np.zeros(n, bool), 0.0, 0.0])
+                r[0] |= clamped
+                r[1], r[2] = min(r[1], lo), max(r[2], hi)
+            else:
+                bone_terms.setdefault(plan.bone, []).append(plan)
+        sides = {p.side for p in cal.plans.get(number, []) if isinstance(p, ChainPlan)}
+        if sides:                      # a sign no key carries (e.g. negative values of a one-way FAP)
+            r = ranges[number]
+            if not sides & {"pos", "both"}:
+                r[0] |= values > CLAMP_TOLERANCE
+            if not sides & {"neg", "both"}:
+                r[0] |= values < -CLAMP_TOLERANCE
+    for bone, plans in bone_terms.items():
+        angles: dict[str, np.ndarray] = {}
+        loc = None
+        for plan in plans:
+            values = stream.column(plan.fap)
+            if plan.mode == "location":
+                shift = (plan.to_bone @ plan.axis_face)[None, :] * (values * plan.unit)[:, None]
+                loc = shift if loc is None else loc + shift
+                continue
+            axis = next(k for k, v in calibrate.AXES.items() if np.allclose(v, plan.axis_face))
+            if plan.jaw is None:
+                angle = values * plan.unit
+            else:
+                angle, beyond = calibrate.angle_for(values * plan.unit, plan.jaw)
+                if beyond.any():
+                    lo, hi = calibrate.reach(plan.jaw)
+                    ranges[plan.fap] = [beyond, lo / plan.unit, hi / plan.unit]
+            angles[axis] = angles.get(axis, 0.0) + angle
+        to_bone = next(p.to_bone for p in plans if p.mode == "rotation") if angles else None
+        if angles:
+            ch.rotations[bone] = quat.compose(angles, to_bone, n)
+        if loc is not None:
+            ch.locations[bone] = loc
+    ch.clamped = {k: (int(m.sum()), lo, hi) for k, (m, lo, hi) in ranges.items() if m.any()}
+    return ch
+
+
+def action_name_for(mesh) -> str:
+    return f"FDL {mesh.name}"
+
+
+def set_scene_timing(scene, fps: float, start: int, n_frames: int) -> None:
+    """Scene frame rate (integer fps with fps_base for rates like 29.97) and frame range."""
+    whole = max(1, int(round(fps)))
+    scene.render.fps = whole
+    scene.render.fps_base = whole / fps
+    scene.frame_start = start
+    scene.frame_end = start + max(n_frames, 1) - 1
+
+
+def bake(stream: FapStream, mesh, armature=None, *, scene=None, start_frame: int = 1,
+         action_name: str | None = None, lips_pairing: bool = True) -> BakeReport:
+    """Bake ``stream`` onto the rig ``mesh`` (and its ``armature``); returns what was done."""
+    action_api.check_version()
+    if stream.n_frames == 0:
+        raise RigError(f"stream {stream.name!r} has no frames to bake")
+    scene = scene or bpy.context.scene
+    fmap = rigmap.load_map(mesh)
+    if armature is None and fmap.armature:
+        armature = bpy.data.objects.get(fmap.armature)
+    if lips_pairing:
+        stream = pair_lips(stream)
+    used = used_faps(stream)
+    mapped = used & set(fmap.targets)
+    cal = calibrate.calibrate(mesh, armature, fmap, mapped)     # raises before anything changes
+    channels = plan_channels(cal, stream, mapped)
+    frames = start_frame + np.arange(stream.n_frames, dtype=np.float64)
+
+    previous = baked_action(mesh)
+    action = previous if previous is not None and action_name is None else \
+        action_api.ensure_action(action_name or action_name_for(mesh))
+    curves = 0
+    placement = "active"
+    key = mesh.data.shape_keys
+    if key is not None:
+        slot = action_api.ensure_slot(action, key)
+        action_api.remove_written(action, slot)
+        bag = action_api.channelbag(action, slot)
+        written = []
+        for name, values in channels.keys.items():
+            path = f'key_blocks["{bpy.utils.escape_identifier(name)}"].value'
+            action_api.write_fcurve(bag, path, 0, frames, values, "FAP shape keys")
+            written.append((path, 0))
+        action_api.record_written(action, slot, written)
+        curves += len(written)
+        for name in fmap.key_names() - set(channels.keys):
+            if name in key.key_blocks:
+                key.key_blocks[name].value = 0.0
+        placement = action_api.assign(key, action, slot)
+    if armature is not None:
+        slot = action_api.ensure_slot(action, armature)
+        action_api.remove_written(action, slot)
+        bag = action_api.channelbag(action, slot)
+        written = []
+        for bone, q in channels.rotations.items():
+            armature.pose.bones[bone].rotation_mode = "QUATERNION"
+            path = f'pose.bones["{bpy.utils.escape_identifier(bone)}"].rotation_quaternion'
+            for i in range(4):
+                action_api.write_fcurve(bag, path, i, frames, q[:, i], bone)
+                written.append((path, i))
+        for bone, loc in channels.locations.items():
+            path = f'pose.bones["{bpy.utils.escape_identifier(bone)}"].location'
+            for i in range(3):
+                action_api.write_fcurve(bag, path, i, frames, loc[:, i], bone)
+                written.append((path, i))
+        action_api.record_written(action, slot, written)
+        curves += len(written)
+        for bone in fmap.bone_names():
+            pb = armature.pose.bones.get(bone)
+            if pb is not None:
+                if bone not in channels.rotations:
+                    pb.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
+                if bone not in channels.locations:
+                    pb.location = (0.0, 0.0, 0.0)
+        if action_api.assign(armature, action, slot) == "nla":
+            placement = "nla"
+    action["fdl_faps"] = sorted(mapped)
+    action["fdl_stream"] = stream.name
+    action["fdl_fps"] = float(stream.fps)
+    action["fdl_frames"] = [int(start_frame), int(start_frame + stream.n_frames - 1)]
+    mesh[ACTION_PROP] = action.name
+    rigmap.store_map(mesh, fmap)
+    set_scene_timing(scene, stream.fps, start_frame, stream.n_frames)
+    unmapped = sorted((used - mapped - {1, 2}) | used_high_level(stream) | (used & {1, 2}))
+    return BakeReport(action.name, start_frame, start_frame + stream.n_frames - 1, stream.fps, curves,
+                      curves * stream.n_frames, sorted(mapped), unmapped, channels.clamped, placement)
+
+
+def used_high_level(stream: FapStream) -> set[int]:
+    """FAP 1 / FAP 2 when the stream carries viseme or expression fields (not rendered here)."""
+    out = set()
+    if np.any(stream.viseme != 0):
+        out.add(1)
+    if np.any(stream.expression != 0):
+        out.add(2)
+    return out
+
+
+def baked_action(mesh):
+    """The baker's action for the rig ``mesh``, or ``None`` when it has not been baked."""
+    for name in (mesh.get(ACTION_PROP), action_name_for(mesh)):
+        action = bpy.data.actions.get(name) if name else None
+        if action_api.is_owned(action):
+            return action
+    return None
+
+
+def clear(mesh, armature=None) -> bool:
+    """Remove the baked animation from the rig and reset its FAP keys and bones to rest."""
+    action = baked_action(mesh)
+    if action is None:
+        return False
+    fmap = rigmap.load_map(mesh)
+    if armature is None and fmap.armature:
+        armature = bpy.data.objects.get(fmap.armature)
+    for id_block in (mesh.data.shape_keys, armature):
+        if id_block is not None:
+            action_api.unassign(id_block, action)
+    key = mesh.data.shape_keys
+    for name in fmap.key_names():
+        if key is not None and name in key.key_blocks:
+            key.key_blocks[name].value = 0.0
+    for bone in fmap.bone_names():
+        pb = armature.pose.bones.get(bone) if armature is not None else None
+        if pb is not None:
+            pb.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
+            pb.location = (0.0, 0.0, 0.0)
+    bpy.data.actions.remove(action)
+    if ACTION_PROP in mesh:
+        del mesh[ACTION_PROP]
+    return True

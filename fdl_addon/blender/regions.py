@@ -1,0 +1,324 @@
+"""Where each FAP moves a face: smooth, region-limited weight maps built from feature points.
+
+Pure numpy on face coordinates (+x the face's own left, +y up, +z toward the viewer); every size is
+a fraction of the head's own FAPU, so the same rules fit a round cartoon and a long narrow head.
+
+* Lips use a lip coordinate system: along the mouth, smooth hat functions between the contour
+  points (neighbouring points stay put, so superposed FAPs add up like linear interpolation);
+  across, the inner contour (2.x) and outer contour (8.x) share the lip as a partition of unity, so
+  equal inner and outer values move a lip rigidly; behind the lip surface, weight fades out.
+* Eyelids rotate about the eyeball centre (see :mod:`.shapekeys`), upper and lower lid split by the
+  line through the eye corners, fading toward the brow; brows, cheeks, nose, ears, chin, tongue and
+  jaw have their own regions below.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def smooth(t):
+    t = np.clip(t, 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def fall(d, r):
+    """1 at distance 0, 0 from distance ``r`` on, smoothly; negative distances count as 0."""
+    return 1.0 - smooth(np.maximum(d, 0.0) / max(r, 1e-9))
+
+
+def hats(x, knots: np.ndarray, ends: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """Smooth hat functions (one column per knot, knots sorted by x) summing to 1 between the first
+    and last knot; beyond them the end hats fade over ``ends`` (0: cut off)."""
+    x = np.asarray(x, float)
+    k = len(knots)
+    out = np.zeros((len(x), k))
+    for j in range(k):
+        w = np.zeros(len(x))
+        if j > 0:
+            left = (x >= knots[j - 1]) & (x <= knots[j])
+            w[left] = smooth((x[left] - knots[j - 1]) / (knots[j] - knots[j - 1]))
+        if j < k - 1:
+            right = (x >= knots[j]) & (x <= knots[j + 1])
+            w[right] = 1.0 - smooth((x[right] - knots[j]) / (knots[j + 1] - knots[j]))
+        if j == 0 and ends[0] > 0:
+            out_side = x < knots[0]
+            w[out_side] = fall(knots[0] - x[out_side], ends[0])
+        if j == k - 1 and ends[1] > 0:
+            out_side = x > knots[-1]
+            w[out_side] = fall(x[out_side] - knots[-1], ends[1])
+        w[np.isclose(x, knots[j])] = 1.0
+        out[:, j] = w
+    return out
+
+
+@dataclass
+class Face:
+    """The neutral head: vertex positions, connected parts, feature points and FAPU."""
+
+    co: np.ndarray                 # (n, 3) face coordinates
+    part: np.ndarray               # (n,) connected-component label
+    points: dict                   # "8.3" -> (3,) position
+    members: dict                  # "8.3" -> vertex indices
+    fapu: dict
+
+    def has(self, *names) -> bool:
+        return all(n in self.points for n in names)
+
+    def part_of(self, name: str) -> np.ndarray:
+        """Mask of the connected part holding feature point ``name``."""
+        return self.part == self.part[self.members[name][0]]
+
+
+# -- lips ---------------------------------------------------------------------------------------
+UPPER_INNER = ("2.5", "2.7", "2.2", "2.6", "2.4")
+LOWER_INNER = ("2.5", "2.9", "2.3", "2.8", "2.4")
+UPPER_OUTER = ("8.4", "8.6", "8.1", "8.5", "8.3")
+LOWER_OUTER = ("8.4", "8.8", "8.2", "8.7", "8.3")
+
+
+class Mouth:
+    """Lip coordinates of every vertex, from the lip contour feature points."""
+
+    REQUIRED = ("2.2", "2.3", "2.4", "2.5", "8.1", "8.2", "8.3", "8.4")
+
+    def __init__(self, face: Face):
+        self.face = face
+        p, co = face.points, face.co
+        mw, mns = face.fapu["MW0"], face.fapu["MNS0"]
+        pairs = zip(UPPER_INNER, LOWER_INNER, strict=True)
+        inner = [(p[a] + p[b]) / 2 for a, b in pairs if a in p and b in p]
+        inner.sort(key=lambda v: v[0])
+        ix = np.array([v[0] for v in inner])
+        self.line = np.interp(co[:, 0], ix, [v[1] for v in inner])          # mouth line y(x)
+        self.upper = co[:, 1] >= self.line
+        h = co[:, 1] - self.line
+        skin = face.part_of("2.2")
+        self.corner_x = (p["2.5"][0], p["2.4"][0])
+        self.t, self.beyond, self.depth = np.zeros(len(co)), np.zeros(len(co)), np.zeros(len(co))
+        for upper, outer_names in ((True, UPPER_OUTER), (False, LOWER_OUTER)):
+            sel = self.upper == upper
+            outer = sorted((p[n] for n in outer_names if n in p), key=lambda v: v[0])
+            ox = np.array([v[0] for v in outer])
+            line_at = np.interp(ox, ix, [v[1] for v in inner])
+            height = np.abs(np.array([v[1] for v in outer]) - line_at)
+            hx = np.maximum(np.interp(co[sel, 0], ox, height), 0.05 * mns)
+            hh = np.abs(h[sel])
+            self.t[sel] = hh / hx
+            self.beyond[sel] = np.maximum(hh - hx, 0.0)
+            self.depth[sel] = np.interp(co[sel, 0], ox, [v[2] for v in outer]) - co[sel, 2]
+        above_nose = (p["9.15"][1] - p["8.1"][1]) if "9.15" in p else 0.5 * mns
+        below_chin = (p["8.2"][1] - p["2.10"][1]) if "2.10" in p else 0.6 * mns
+        self.skin_reach = (min(0.45 * mns, 0.85 * above_nose), min(0.6 * mns, 0.9 * below_chin))
+        self.behind = fall(self.depth - 0.12 * mw, 0.25 * mw) * skin
+        self.corner_fade = 0.3 * mw
+
+    def _contour_hat(self, names, name):
+        """Along-the-mouth weight of one contour point: 1 there, 0 at its neighbours."""
+        p = self.face.points
+        knots = sorted((p[n][0], n) for n in names if n in p)
+        h = hats(self.face.co[:, 0], np.array([k[0] for k in knots]))
+        return h[:, [k[1] for k in knots].index(name)]
+
+    def profile(self, contour: str, upper: bool | None):
+        """Across-lip weight for the inner or outer contour on one lip (None: both lips)."""
+        t = self.t
+        if contour == "inner":
+            w = 1.0 - smooth(t)
+        elif contour == "outer":
+            reach = np.where(self.upper, self.skin_reach[0], self.skin_reach[1])
+            w = np.where(t <= 1.0, smooth(t), fall(self.beyond / reach, 1.0))
+        else:                                                  # the whole lip
+            reach = np.where(self.upper, self.skin_reach[0], self.skin_reach[1])
+            w = np.where(t <= 1.0, 1.0, fall(self.beyond / reach, 1.0))
+        if upper is not None:
+            w = w * (self.upper == upper)
+        return w * self.behind
+
+    def corner(self, name: str) -> np.ndarray:
+        """A lip corner: both lips near it and the skin beyond it. The inner corner (2.4/2.5) and
+        the outer corner (8.3/8.4) split this region between them (inner at the lip margin, outer
+        across the lips and beyond the corner), so equal values move the corner rigidly."""
+        p, co = self.face.points, self.face.co
+        left = name in ("2.4", "8.3")
+        sign = 1.0 if left else -1.0
+        inner, outer = (p["2.4"], p["8.3"]) if left else (p["2.5"], p["8.4"])
+        mid = p.get("2.6" if left else "2.7", 0.5 * inner)
+        ax = co[:, 0] * sign
+        a_mid, a_in = mid[0] * sign, inner[0] * sign
+        a_out = max(outer[0] * sign, a_in + 1e-6)
+        lateral = np.where(ax < a_in, smooth((ax - a_mid) / max(a_in - a_mid, 1e-6)),
+                           np.where(ax <= a_out, 1.0, fall(ax - a_out, self.corner_fade)))
+        reach = np.where(self.upper, self.skin_reach[0], self.skin_reach[1])
+        across = np.where(self.t <= 1.0, 1.0, fall(self.beyond / reach, 1.0))
+        around = fall(np.abs(co[:, 1] - outer[1]), 0.45 * self.face.fapu["MNS0"])
+        vertical = np.where(ax < a_in, across, around)
+        share = np.maximum(smooth(self.t), smooth((ax - a_in) / (a_out - a_in)))
+        if name.startswith("2."):
+            share = 1.0 - share
+        return lateral * vertical * share * self.behind
+
+    def weight(self, name: str) -> np.ndarray:
+        """Weight map of the lip FAPs moving feature point ``name``."""
+        if name in ("2.4", "2.5", "8.3", "8.4"):
+            return self.corner(name)
+        contour = "inner" if name.startswith("2.") else "outer"
+        upper = name in UPPER_INNER or name in UPPER_OUTER
+        names = {(True, "inner"): UPPER_INNER, (False, "inner"): LOWER_INNER,
+                 (True, "outer"): UPPER_OUTER, (False, "outer"): LOWER_OUTER}[(upper, contour)]
+        return self._contour_hat(names, name) * self.profile(contour, upper)
+
+    def whole_lip(self, upper: bool) -> np.ndarray:
+        """A lip pushed forward as a whole, most in the middle, not at the corners."""
+        x = self.face.co[:, 0]
+        lo, hi = self.corner_x
+        mid = 0.5 * (lo + hi)
+        lateral = 1.0 - smooth(np.abs(x - mid) / (0.5 * (hi - lo)))
+        return lateral * self.profile("lip", upper)
+
+
+# -- brows, eyes, cheeks, nose, ears, chin, tongue, jaw ---------------------------------------------------
+BROWS = {"L": ("4.1", "4.3", "4.5"), "R": ("4.2", "4.4", "4.6")}
+EYES = {"L": {"upper": "3.1", "lower": "3.3", "pupil": "3.5", "outer": "3.7", "inner": "3.11"},
+        "R": {"upper": "3.2", "lower": "3.4", "pupil": "3.6", "outer": "3.12", "inner": "3.8"}}
+
+
+def brow_weight(face: Face, side: str, name: str | None) -> np.ndarray:
+    """One brow point's region (``name``), or the whole brow weighted toward its inner end."""
+    p, co = face.points, face.co
+    names = [n for n in BROWS[side] if n in p]
+    ens, es = face.fapu["ENS0"], face.fapu["ES0"]
+    knots = sorted((p[n][0], n) for n in names)
+    xs = np.array([k[0] for k in knots])
+    order = [k[1] for k in knots]
+    inner = BROWS[side][0]
+    inner_x = p[inner][0]
+    towards_mid = abs(inner_x) * 1.6
+    ends = (towards_mid, 0.5 * es) if side == "L" else (0.5 * es, towards_mid)
+    h = hats(co[:, 0], xs, ends)
+    if name is None:
+        scale = {BROWS[side][0]: 1.0, BROWS[side][1]: 0.6, BROWS[side][2]: 0.3}
+        lateral = sum(h[:, order.index(n)] * scale[n] for n in order)
+    else:
+        lateral = h[:, order.index(name)]
+    brow_y = np.interp(co[:, 0], xs, [p[n][1] for n in order])
+    brow_z = np.interp(co[:, 0], xs, [p[n][2] for n in order])
+    lid = p.get(EYES[side]["upper"])
+    gap = (p[BROWS[side][1]][1] - lid[1]) if lid is not None else 0.4 * ens
+    band = 0.1 * ens
+    dy = co[:, 1] - brow_y
+    below = max(0.7 * gap - band, 0.05 * ens)
+    vertical = np.where(dy >= 0, fall(dy - band, 0.8 * ens), fall(-dy - band, below))
+    depth = fall(brow_z - co[:, 2] - 0.15 * ens, 0.5 * ens)
+    return lateral * vertical * depth * face.part_of(inner)
+
+
+def eye_frame(face: Face, side: str, centre: np.ndarray):
+    """Yaw/pitch of every vertex seen from the eyeball centre, and the eye's opening in those terms."""
+    e = EYES[side]
+    p, co = face.points, face.co
+    d = co - centre
+    yaw = np.arctan2(d[:, 0], d[:, 2])
+    pitch = np.arctan2(d[:, 1], np.hypot(d[:, 0], d[:, 2]))
+    r = np.linalg.norm(d, axis=1)
+
+    def angles(v):
+        dv = v - centre
+        return np.arctan2(dv[0], dv[2]), np.arctan2(dv[1], np.hypot(dv[0], dv[2]))
+
+    y_up, p_up = angles(p[e["upper"]])
+    _, p_low = angles(p[e["lower"]])
+    corners = [angles(p[e[k]]) for k in ("inner", "outer") if e[k] in p]
+    if len(corners) < 2:                      # no corner points: assume a symmetric almond
+        half = 1.3 * (p_up - p_low)
+        corners = [(y_up - half, 0.5 * (p_up + p_low)), (y_up + half, 0.5 * (p_up + p_low))]
+    corners.sort()
+    (ya, pa), (yb, pb) = corners
+    mid = np.interp(yaw, [ya, y_up, yb], [pa, 0.5 * (p_up + p_low), pb])
+    u = np.where(yaw < y_up, (y_up - yaw) / max(y_up - ya, 1e-6), (yaw - y_up) / max(yb - y_up, 1e-6))
+    lateral = np.sqrt(np.clip(1.0 - u * u, 0.0, 1.0))
+    return yaw - y_up, pitch, r, mid, lateral, (p_up, p_low)
+
+
+def lid_weight(face: Face, side: str, centre: np.ndarray, upper: bool) -> np.ndarray:
+    """Weight of the upper or lower lid (rotated about the eyeball centre)."""
+    e = EYES[side]
+    yaw, pitch, r, mid, lateral, (p_up, p_low) = eye_frame(face, side, centre)
+    # Rotating about the horizontal axis changes the elevation of points to the side by the angle
+    # times cos(yaw) only, so the lids turn further toward the corners to close there too.
+    turn = lateral / np.maximum(np.cos(yaw), 0.7)
+    iris = face.fapu["IRISD0"]
+    margin_r = np.linalg.norm(face.points[e["upper" if upper else "lower"]] - centre)
+    if upper:
+        region = pitch > mid
+        beyond = pitch - np.maximum(p_up * lateral + mid * (1 - lateral), mid)
+        angular = fall(beyond - 0.35, 0.55)
+    else:
+        region = pitch < mid
+        beyond = np.minimum(p_low * lateral + mid * (1 - lateral), mid) - pitch
+        angular = fall(beyond - 0.25, 0.45)
+    radial = fall(r - margin_r - 0.25 * iris, 1.0 * iris)
+    return region * turn * angular * radial * face.part_of(e["upper" if upper else "lower"])
+
+
+def radial_weight(face: Face, name: str, radius: float, side_sign: float = 0.0) -> np.ndarray:
+    """A round region about one feature point, on its own part (and side of the face)."""
+    d = np.linalg.norm(face.co - face.points[name], axis=1)
+    w = fall(d, radius) * face.part_of(name)
+    if side_sign:
+        w = w * smooth(face.co[:, 0] * side_sign / (0.1 * face.fapu["ES0"]) + 0.5)
+    return w
+
+
+def chin_weight(face: Face) -> np.ndarray:
+    p, co = face.points, face.co
+    mw, mns = face.fapu["MW0"], face.fapu["MNS0"]
+    c = p["2.10"]
+    r = np.hypot((co[:, 0] - c[0]) / (0.5 * mw), (co[:, 1] - c[1]) / (0.5 * mns))
+    below_lip = smooth((p["8.2"][1] - co[:, 1]) / (0.3 * mns)) if "8.2" in p else 1.0
+    depth = fall(c[2] - co[:, 2] - 0.1 * mw, 0.4 * mw)
+    return fall(r, 1.0) * below_lip * depth * face.part_of("2.10")
+
+
+def ear_weight(face: Face, side: str) -> np.ndarray:
+    candidates = ("10.1", "10.3", "10.5") if side == "L" else ("10.2", "10.4", "10.6")
+    names = [n for n in candidates if n in face.points]
+    centre = np.mean([face.points[n] for n in names], axis=0)
+    size = max(np.linalg.norm(face.points[n] - centre) for n in names)
+    d = np.linalg.norm(face.co - centre, axis=1)
+    sign = 1.0 if side == "L" else -1.0
+    outside = smooth((face.co[:, 0] * sign - (abs(centre[0]) - 1.2 * size)) / (0.6 * size))
+    return fall(d - 1.1 * size, 0.9 * size) * outside * face.part_of(names[0])
+
+
+def tongue_weight(face: Face, tip: bool) -> np.ndarray:
+    p, co = face.points, face.co
+    part = face.part_of("6.1")
+    if not tip:
+        length = np.linalg.norm(p["6.1"] - p["6.2"])
+        return fall(np.linalg.norm(co - p["6.2"], axis=1), 1.6 * length) * part
+    axis = p["6.1"] - p["6.2"]
+    u = (co - p["6.2"]) @ axis / (axis @ axis)
+    return smooth(u) * part
+
+
+def jaw_weight(face: Face, pivot: np.ndarray) -> np.ndarray:
+    """Skin that follows the jaw: the chin and the lower face below the lower lip (the lower lip
+    itself stays: open_jaw moves the jaw only, the raise_b_* FAPs move the lip), fading toward the
+    jaw joint and down the neck."""
+    p, co = face.points, face.co
+    mns, mw = face.fapu["MNS0"], face.fapu["MW0"]
+    lip = p["8.2"] if "8.2" in p else p["2.3"]
+    chin = p["2.10"] if "2.10" in p else p["2.1"]
+    corner = p["8.3"] if "8.3" in p else p["2.4"]
+    ramp = max(lip[1] - chin[1], 0.2 * mns)
+    # The upper edge of the jaw region climbs from below the lower lip toward the joint.
+    back = np.clip((corner[2] - co[:, 2]) / max(corner[2] - pivot[2], 1e-6), 0.0, 1.0)
+    side = np.clip((np.abs(co[:, 0]) - abs(corner[0])) / (0.5 * mw), 0.0, 1.0)
+    climb = np.maximum(back, side)
+    top = lip[1] + (pivot[1] - 0.3 * mns - lip[1]) * climb
+    w = smooth((top - co[:, 1]) / ramp) * smooth((co[:, 2] - pivot[2] + 0.1 * mw) / (0.6 * mw))
+    w = w * fall(p["2.1"][1] - co[:, 1], 0.45 * mw)        # fading down the neck
+    return w * face.part_of("2.1")

@@ -1,0 +1,281 @@
+"""The FAP shape-key generator: from a neutral head with marked feature points, create one shape key
+per FAP (and direction) with smooth, region-limited deformations, then map and calibrate them.
+
+What XfaceEd does for Xface, in one call: :func:`generate`. Translations move a region along the
+FAP's direction (weights from :mod:`.regions`); eyelids and, without a jaw bone, the jaw rotate
+about the eyeball centre / jaw joint, with in-between keys so that the path of a closing lid follows
+the eyeball instead of cutting through it. Keys are named by :func:`rigmap.key_name`; the map and
+its calibration are stored on the object when done.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..engine import faps
+from . import calibrate, regions, rigmap
+
+#: FAP -> (design magnitude of the positive key, of the negative key). ``None`` for the negative
+#: side means one key carries both signs; 0 means the FAP is unidirectional.
+DESIGN = {
+    **{n: (600, None) for n in (4, 8, 9, 51, 55, 56, 6, 7, 53, 54, 12, 13, 59, 60)},
+    **{n: (1000, None) for n in (5, 10, 11, 52, 57, 58)},
+    16: (800, None), 17: (800, None), 18: (420, None),
+    19: (1024, 500), 20: (1024, 500), 21: (600, 300), 22: (600, 300),
+    **{n: (900, None) for n in range(31, 37)}, 37: (600, None), 38: (600, None),
+    39: (600, None), 40: (600, None), 41: (600, 0), 42: (600, 0),
+    43: (600, None), 44: (600, None), 45: (600, None), 46: (600, None),
+    **{n: (500, None) for n in range(61, 69)},
+    3: (1024, 0), 14: (400, 0), 15: (400, None),
+}
+#: In-between keys per rotational key (closing lids and the jaw travel furthest).
+INBETWEENS = {"pos": 2, "neg": 1}
+
+LIP_POINTS = {4: "2.2", 5: "2.3", 6: "2.4", 7: "2.5", 8: "2.6", 9: "2.7", 10: "2.8", 11: "2.9", 12: "2.4",
+              13: "2.5", 51: "8.1", 52: "8.2", 53: "8.3", 54: "8.4", 55: "8.5", 56: "8.6", 57: "8.7",
+              58: "8.8", 59: "8.3", 60: "8.4"}
+LIDS = {19: ("L", True), 20: ("R", True), 21: ("L", False), 22: ("R", False)}
+
+
+@dataclass
+class GenerateReport:
+    created: list[str] = field(default_factory=list)
+    skipped: dict[int, str] = field(default_factory=dict)     # FAP -> why no key
+    jaw: str = "none"                                         # 'bone', 'keys' or 'none'
+
+
+def components(mesh) -> np.ndarray:
+    """Connected-component label of every vertex."""
+    n = len(mesh.vertices)
+    edges = np.empty(2 * len(mesh.edges), dtype=np.int64)
+    mesh.edges.foreach_get("vertices", edges)
+    edges = edges.reshape(-1, 2)
+    order = np.argsort(np.concatenate([edges[:, 0], edges[:, 1]]), kind="stable")
+    nbr = np.concatenate([edges[:, 1], edges[:, 0]])[order]
+    start = np.searchsorted(np.concatenate([edges[:, 0], edges[:, 1]])[order], np.arange(n + 1))
+    label = -np.ones(n, dtype=np.int64)
+    current = 0
+    for seed in range(n):
+        if label[seed] >= 0:
+            continue
+        label[seed] = current
+        queue = deque([seed])
+        while queue:
+            v = queue.popleft()
+            for u in nbr[start[v]:start[v + 1]]:
+                if label[u] < 0:
+                    label[u] = current
+                    queue.append(u)
+        current += 1
+    return label
+
+
+def face_context(obj) -> regions.Face:
+    groups = rigmap.feature_point_groups(obj)
+    co = rigmap.local_to_face(rigmap.basis_coords(obj))
+    points = rigmap.average_points(co, groups)
+    fapu = rigmap.compute_fapu(points, obj.name)
+    return regions.Face(co, components(obj.data), points, {k: v[0] for k, v in groups.items()}, fapu)
+
+
+def _bone_head(obj, armature, name):
+    bone = armature.data.bones[name]
+    world = armature.matrix_world @ bone.head_local
+    return rigmap.local_to_face(np.array(obj.matrix_world.inverted() @ world))
+
+
+def eye_centre(obj, face: regions.Face, side: str, armature=None, bones=None) -> np.ndarray:
+    """Eyeball centre: the eye bone's head, else the middle of the eyeball part holding the pupil
+    point, else a guess behind the pupil."""
+    roles = rigmap.find_bones(armature, bones)
+    role = "eye.L" if side == "L" else "eye.R"
+    if role in roles:
+        return _bone_head(obj, armature, roles[role])
+    e = regions.EYES[side]
+    pupil = face.points[e["pupil"]]
+    part = face.part_of(e["pupil"])
+    if not part[face.members[e["upper"]]].any() and part.sum() < 0.2 * len(part):
+        return face.co[part].mean(axis=0)
+    return pupil - np.array([0.0, 0.0, 0.5 * face.fapu["IRISD0"] * 1.2])
+
+
+def jaw_pivot(obj, face: regions.Face, armature=None, bones=None) -> np.ndarray:
+    """Jaw joint: the jaw bone's head, else a point just in front of the middle of the ears (or,
+    without ear points, behind the chin at the height of the nose's base)."""
+    roles = rigmap.find_bones(armature, bones)
+    if "jaw" in roles:
+        return _bone_head(obj, armature, roles["jaw"])
+    p = face.points
+    ears = [p[n] for n in (f"10.{i}" for i in range(1, 11)) if n in p]
+    if ears:
+        middle = np.mean(ears, axis=0)
+        return np.array([0.0, middle[1] - 0.15 * face.fapu["ENS0"], middle[2] + 0.25 * face.fapu["ES0"]])
+    return np.array([0.0, p["9.15"][1], p["2.1"][2] - 1.3 * face.fapu["MW0"]])
+
+
+def rotate(co, pivot, axis, angle):
+    """Rotate points about ``axis`` through ``pivot`` by per-point ``angle`` (Rodrigues)."""
+    v = co - pivot
+    c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    k = np.asarray(axis, float)
+    return pivot + v * c + np.cross(k, v) * s + np.outer(v @ k, k) * (1 - c)
+
+
+def _direction(number: int) -> np.ndarray:
+    return np.array(faps.DIRECTIONS[faps.fap(number).direction])
+
+
+def _region(face: regions.Face, number: int, mouth):
+    """Weight map of a translation FAP, or a reason why there is none."""
+    f = faps.fap(number)
+    p, fapu = face.points, face.fapu
+    if f.feature_point and f.feature_point not in p:
+        return f"no feature point {rigmap.FP_PREFIX}{f.feature_point}"
+    if number in LIP_POINTS or number in (16, 17):
+        if mouth is None:
+            needed = ", ".join(rigmap.FP_PREFIX + n for n in regions.Mouth.REQUIRED)
+            return f"lip feature points missing ({needed})"
+        if number in (16, 17):
+            return mouth.whole_lip(upper=number == 17)
+        return mouth.weight(LIP_POINTS[number])
+    if number == 18:
+        return regions.chin_weight(face)
+    if 31 <= number <= 36:
+        return regions.brow_weight(face, "L" if number % 2 else "R", f.feature_point)
+    if number in (37, 38):
+        return regions.brow_weight(face, "L" if number == 37 else "R", None)
+    if number in (39, 40):
+        return regions.radial_weight(face, f.feature_point, 0.5 * fapu["ES0"], 1.0 if number == 39 else -1.0)
+    if number in (41, 42):
+        return regions.radial_weight(face, f.feature_point, 0.45 * fapu["ES0"], 1.0 if number == 41 else -1.0)
+    if 43 <= number <= 46:
+        if "6.2" not in p or "6.1" not in p:
+            return f"tongue feature points missing ({rigmap.FP_PREFIX}6.1, {rigmap.FP_PREFIX}6.2)"
+        return regions.tongue_weight(face, tip=number != 46)
+    if number in (61, 62):
+        return regions.radial_weight(face, f.feature_point, 0.3 * fapu["ENS0"], 1.0 if number == 61 else -1.0)
+    if number in (63, 64):
+        w = regions.radial_weight(face, "9.3", 0.6 * fapu["ENS0"])
+        if "9.15" in p:
+            ens = fapu["ENS0"]
+            w = w * regions.smooth((face.co[:, 1] - p["9.15"][1] + 0.15 * ens) / (0.2 * ens))
+        return w
+    if 65 <= number <= 68:
+        return regions.ear_weight(face, "L" if number % 2 else "R")
+    return "no generator rule"
+
+
+def _translation(face, weight, number, magnitude, sign=1.0):
+    unit = rigmap.fapu_of(faps.fap(number), face.fapu)
+    return weight[:, None] * (_direction(number) * magnitude * unit * sign)[None, :]
+
+
+def _rotation_chain(face, weight, number, magnitude, pivot, sign, steps):
+    """Deltas of ``steps`` keys rotating the region about face x through ``pivot`` until the FAP's
+    feature point has moved ``magnitude`` FAP units along (sign +1) or against (-1) its direction."""
+    f = faps.fap(number)
+    unit = rigmap.fapu_of(f, face.fapu)
+    axis = np.array([1.0, 0.0, 0.0])
+    terms = calibrate.jaw_terms(face.points[f.feature_point], pivot, axis, _direction(number), 1.0)
+    lo, hi = calibrate.reach(terms)
+    # Stay well inside what the rotation can reach (a chin far below its joint mostly moves back).
+    magnitude = min(magnitude, 0.8 * (hi if sign > 0 else -lo) / unit)
+    angle, beyond = calibrate.angle_for(np.array([sign * magnitude * unit]), terms)
+    if beyond.any():
+        raise rigmap.RigError(f"FAP {number}: cannot rotate {rigmap.FP_PREFIX}{f.feature_point} "
+                              f"{magnitude} FAP units about the pivot")
+    return [rotate(face.co, pivot, axis, weight * angle[0] * k / steps) - face.co
+            for k in range(1, steps + 1)]
+
+
+def _write_key(obj, name, basis_local, delta_face, slider_min):
+    key = obj.data.shape_keys
+    kb = key.key_blocks.get(name) or obj.shape_key_add(name=name, from_mix=False)
+    kb.relative_key = key.reference_key
+    kb.slider_min, kb.slider_max = slider_min, 1.0
+    kb.value = 0.0
+    coords = basis_local + rigmap.face_to_local(delta_face)
+    kb.data.foreach_set("co", coords.astype(np.float32).ravel())
+    return kb
+
+
+def generate(obj, armature=None, *, only=None, jaw: str = "auto",
+             bones: dict | None = None) -> GenerateReport:
+    """Create (or replace) the FAP shape keys of ``obj`` and store its calibrated FAP map.
+
+    ``only``: FAP numbers to generate (default all the rules know). ``jaw``: 'bone' to leave
+    open_jaw/thrust_jaw/shift_jaw to the armature's jaw bone (it must deform the mesh through a
+    vertex group of its name), 'keys' for shape keys, 'auto' for the bone when that is possible.
+    """
+    face = face_context(obj)                      # raises RigError on missing FAPU points
+    report = GenerateReport()
+    roles = rigmap.find_bones(armature, bones)
+    if jaw == "auto":
+        jaw = "bone" if "jaw" in roles and roles["jaw"] in obj.vertex_groups else "keys"
+    report.jaw = jaw
+    if obj.data.shape_keys is None:
+        obj.shape_key_add(name="Basis", from_mix=False)
+    basis_local = rigmap.basis_coords(obj)
+    try:
+        mouth = regions.Mouth(face) if face.has(*regions.Mouth.REQUIRED) else None
+    except (KeyError, ValueError):
+        mouth = None
+    wanted = sorted(DESIGN if only is None else set(only) & set(DESIGN))
+    for number in wanted:
+        pos, neg = DESIGN[number]
+        fap = faps.fap(number)
+        try:
+            if number in LIDS:
+                side, upper = LIDS[number]
+                if fap.feature_point not in face.points:
+                    report.skipped[number] = f"no feature point {rigmap.FP_PREFIX}{fap.feature_point}"
+                    continue
+                centre = eye_centre(obj, face, side, armature, bones)
+                weight = regions.lid_weight(face, side, centre, upper)
+                for side_name, magnitude, sign in (("pos", pos, 1.0), ("neg", neg, -1.0)):
+                    steps = INBETWEENS[side_name] + 1
+                    deltas = _rotation_chain(face, weight, number, magnitude, centre, sign, steps)
+                    for k, delta in enumerate(deltas, 1):
+                        name = rigmap.key_name(number, side_name, 0 if k == steps else k)
+                        _write_key(obj, name, basis_local, delta, 0.0)
+                        report.created.append(name)
+                continue
+            if number in (3, 14, 15):
+                if jaw != "keys":
+                    report.skipped[number] = "carried by the jaw bone"
+                    continue
+                if "2.1" not in face.points:
+                    report.skipped[number] = f"no feature point {rigmap.FP_PREFIX}2.1"
+                    continue
+                pivot = jaw_pivot(obj, face, armature, bones)
+                weight = regions.jaw_weight(face, pivot)
+                if number == 3:
+                    steps = INBETWEENS["pos"] + 2
+                    for k, delta in enumerate(_rotation_chain(face, weight, 3, pos, pivot, 1.0, steps), 1):
+                        name = rigmap.key_name(3, "pos", 0 if k == steps else k)
+                        _write_key(obj, name, basis_local, delta, 0.0)
+                        report.created.append(name)
+                    continue
+            else:
+                weight = _region(face, number, mouth)
+            if isinstance(weight, str):
+                report.skipped[number] = weight
+                continue
+            if not np.any(weight > 0):
+                report.skipped[number] = "its region holds no vertices"
+                continue
+            side = "pos" if neg == 0 else "both"
+            name = rigmap.key_name(number, side)
+            delta = _translation(face, weight, number, pos)
+            _write_key(obj, name, basis_local, delta, -1.0 if side == "both" else 0.0)
+            report.created.append(name)
+        except rigmap.RigError as exc:
+            report.skipped[number] = exc.message
+    fmap = rigmap.build_map(obj, armature, bones)
+    calibrate.calibrate(obj, armature, fmap)          # fills in every key's FAP value
+    rigmap.store_map(obj, fmap)
+    rigmap.write_text(obj, fmap)
+    return report

@@ -1,0 +1,60 @@
+"""``python -m fdl_addon bake``: exit 0 with the baked file saved, 2 with one line for bad input."""
+
+import subprocess
+import sys
+
+import bpy
+import pytest
+from rigtools import INTEROP, REPO, RIG_FILES
+
+from fdl_addon.blender import action_api
+
+JOY = INTEROP / "xface_joy.fap"
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "fdl_addon", "bake", *map(str, args)], cwd=REPO,
+                          capture_output=True, text=True, timeout=180)
+
+
+@pytest.mark.skipif(not JOY.exists(), reason="shared interop files not present")
+def test_bake_a_fap_file_onto_a_rig_and_save(tmp_path):
+    out = tmp_path / "joy.blend"
+    done = run(JOY, "--rig", RIG_FILES["long"], "--out", out)
+    assert done.returncode == 0, done.stderr
+    assert "baked" in done.stdout and out.exists()
+    assert not list(tmp_path.glob(".*partial*"))
+    bpy.ops.wm.open_mainfile(filepath=str(out), load_ui=False)
+    key = bpy.data.objects["LongHead"].data.shape_keys
+    assert action_api.is_owned(key.animation_data.action)
+    assert bpy.context.scene.frame_end == 108
+
+
+def test_bake_an_fdl_scene(tmp_path):
+    out = tmp_path / "scene.blend"
+    done = run(REPO / "sample_scenes" / "visemes.fdl", "--rig", RIG_FILES["round"], "--object", "RoundHead",
+               "--out", out)
+    assert done.returncode == 0, done.stderr
+    assert out.exists()
+
+
+@pytest.mark.parametrize("case", ["missing input", "broken fap", "missing rig", "wrong object", "no out dir"])
+def test_bad_input_exits_2_with_one_line(case, tmp_path):
+    broken = tmp_path / "broken.fap"
+    broken.write_text("2.1 x 25 2\n1 1 1\n0 1\n")
+    out = tmp_path / "o.blend"
+    args = {
+        "missing input": [tmp_path / "nothing.fap", "--rig", RIG_FILES["long"], "--out", out],
+        "broken fap": [broken, "--rig", RIG_FILES["long"], "--out", tmp_path / "o.blend"],
+        "missing rig": [JOY, "--rig", tmp_path / "none.blend", "--out", tmp_path / "o.blend"],
+        "wrong object": [JOY, "--rig", RIG_FILES["long"], "--object", "Nobody", "--out", out],
+        "no out dir": [JOY, "--rig", RIG_FILES["long"], "--out", tmp_path / "no" / "o.blend"],
+    }[case]
+    done = run(*args)
+    assert done.returncode == 2, done.stderr
+    lines = [ln for ln in done.stderr.splitlines() if ln.startswith("fdl_addon:")]
+    assert len(lines) == 1 and "Traceback" not in done.stderr
+    assert not (tmp_path / "o.blend").exists()
+    expected = {"missing input": "nothing.fap", "broken fap": "broken.fap", "missing rig": "none.blend",
+                "wrong object": "Nobody", "no out dir": "no"}[case]
+    assert expected in lines[0]
