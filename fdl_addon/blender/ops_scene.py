@@ -1,0 +1,321 @@
+"""Operators of the FDL panel: choose the scene, bake (with progress, cancellable), clear, import and
+export ``.fap``, generate FAP shape keys, and mark feature points.
+
+Each one is a thin wrapper over the Blender layer's functions (:mod:`.pipeline`, :mod:`.fapio`,
+:mod:`.shapekeys`). Baking from the UI runs the engine on a worker thread (:class:`BakeTask`:
+the engine touches no Blender data) and bakes on the main thread when it is done; from scripts
+and in the background (``execute``) it runs in one go.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from pathlib import Path
+
+import bmesh
+import bpy
+from bpy.props import BoolProperty, StringProperty
+from bpy_extras.io_utils import ExportHelper, ImportHelper
+
+from ..engine.errors import FDLInputError
+from . import bake, jobs, pipeline, rigmap
+from .opsutil import FDLOperator, head_of, mapped_head_reason, scene_file_reason, scene_path, settings
+
+
+def _bake_reason(context) -> str | None:
+    return scene_file_reason(context) or mapped_head_reason(context)
+
+
+def _finish_bake(context, prepared) -> pipeline.Outcome:
+    s = settings(context)
+    mesh, armature = rigmap.find_rig(head_of(context))
+    outcome = pipeline.apply(prepared, mesh, armature, scene=context.scene, start_frame=s.start_frame)
+    s.last_report = outcome.summary()
+    if s.storyboard_path != s.fdl_path and prepared.source.suffix.lower() in jobs.FDL_SUFFIXES:
+        from .ops_storyboard import load_storyboards
+
+        load_storyboards(context)
+    return outcome
+
+
+class BakeTask:
+    """The engine half of a bake on a worker thread; :meth:`step` is the per-tick logic (called
+    from the modal operator's timer, or by hand where no timer runs)."""
+
+    def __init__(self, source: Path):
+        self.source = source
+        self.prepared = None
+        self.error: BaseException | None = None
+        self.started = time.monotonic()
+        self._thread = threading.Thread(target=self._run, name="fdl-bake", daemon=True)
+
+    def _run(self) -> None:
+        try:
+            self.prepared = pipeline.prepare(self.source)
+        except BaseException as exc:  # noqa: BLE001  (handed to the main thread)
+            self.error = exc
+
+    def start(self) -> BakeTask:
+        self._thread.start()
+        return self
+
+    def progress(self) -> float:
+        """0..1: the engine reports no progress of its own, so this creeps towards 0.9 with time."""
+        if not self._thread.is_alive():
+            return 0.9
+        return 0.05 + 0.85 * (1.0 - math.exp(-(time.monotonic() - self.started) / 4.0))
+
+    def step(self, context) -> tuple[str, pipeline.Outcome | None]:
+        """('RUNNING', None) while the engine works; then ('DONE', outcome) after baking on this
+        (main) thread. Errors are raised here, on the main thread."""
+        if self._thread.is_alive():
+            return "RUNNING", None
+        if self.error is not None:
+            raise self.error
+        return "DONE", _finish_bake(context, self.prepared)
+
+
+class FDL_OT_bake(FDLOperator, bpy.types.Operator):
+    """Run the FDL scene and bake its animation onto the head (Esc cancels)"""
+
+    bl_idname = "fdl.bake"
+    bl_label = "Bake"
+    bl_options = {"REGISTER", "UNDO"}
+    running = False             # one modal bake at a time
+
+    @classmethod
+    def disabled_reason(cls, context):
+        if FDL_OT_bake.running:
+            return "A bake is already running (Esc cancels it)"
+        return _bake_reason(context)
+
+    def execute(self, context):
+        def work():
+            prepared = pipeline.prepare(scene_path(context))
+            outcome = _finish_bake(context, prepared)
+            self.report_warnings(outcome.warnings)
+            return outcome.summary()
+        return self.guarded(work)
+
+    def invoke(self, context, event):
+        if bpy.app.background or context.window is None:
+            return self.execute(context)
+        self._task = BakeTask(scene_path(context)).start()
+        FDL_OT_bake.running = True
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.modal_handler_add(self)
+        wm.progress_begin(0, 100)
+        context.workspace.status_text_set(f"FDL: running {self._task.source.name}... (Esc to cancel)")
+        return {"RUNNING_MODAL"}
+
+    def _end(self, context) -> None:
+        FDL_OT_bake.running = False
+        wm = context.window_manager
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        context.workspace.status_text_set(None)
+
+    def modal(self, context, event):
+        if event.type == "ESC":
+            self._end(context)          # the worker finishes on its own; its result is dropped
+            self.report({"WARNING"}, "Bake cancelled: the head was left as it was")
+            return {"CANCELLED"}
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        context.window_manager.progress_update(int(100 * self._task.progress()))
+        outcome = []
+
+        def work():
+            state, result = self._task.step(context)
+            outcome.append(state)
+            if result is not None:
+                self.report_warnings(result.warnings)
+                return result.summary()
+            return None
+        status = self.guarded(work)
+        if outcome == ["RUNNING"]:
+            return {"RUNNING_MODAL"}
+        self._end(context)
+        return status
+
+
+class FDL_OT_clear(FDLOperator, bpy.types.Operator):
+    """Remove the baked FDL animation and speech strip from the head"""
+
+    bl_idname = "fdl.clear"
+    bl_label = "Clear Bake"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def disabled_reason(cls, context):
+        reason = mapped_head_reason(context)
+        if reason is None and bake.baked_action(head_of(context)) is None:
+            reason = f"{head_of(context).name} has no baked FDL animation to clear"
+        return reason
+
+    def execute(self, context):
+        head = head_of(context)
+        return self.guarded(lambda: f"cleared the bake from {head.name}"
+                            if pipeline.clear(context.scene, head) else None)
+
+
+class FDL_OT_choose_scene(FDLOperator, bpy.types.Operator, ImportHelper):
+    """Choose the FDL scene file to animate and load its storyboards"""
+
+    bl_idname = "fdl.choose_scene"
+    bl_label = "Choose FDL Scene"
+    filename_ext = ".fdl"
+    filter_glob: StringProperty(default="*.fdl;*.lua", options={"HIDDEN"})
+
+    def execute(self, context):
+        from .ops_storyboard import load_storyboards
+
+        settings(context).fdl_path = self.filepath
+
+        def work():
+            load_storyboards(context)
+            return f"loaded {Path(self.filepath).name}"
+        return self.guarded(work)
+
+
+class FDL_OT_import_fap(FDLOperator, bpy.types.Operator, ImportHelper):
+    """Play an MPEG-4 .fap file on the head (replaces its baked animation)"""
+
+    bl_idname = "fdl.import_fap"
+    bl_label = "Import .fap"
+    bl_options = {"REGISTER", "UNDO"}
+    filename_ext = ".fap"
+    filter_glob: StringProperty(default="*.fap", options={"HIDDEN"})
+
+    @classmethod
+    def disabled_reason(cls, context):
+        return mapped_head_reason(context)
+
+    def execute(self, context):
+        def work():
+            if Path(self.filepath).suffix.lower() != ".fap":
+                raise FDLInputError("expected an MPEG-4 FAP file (.fap)", self.filepath)
+            outcome = _finish_bake(context, pipeline.prepare(self.filepath))
+            self.report_warnings(outcome.warnings)
+            return outcome.summary()
+        return self.guarded(work)
+
+
+class FDL_OT_export_fap(FDLOperator, bpy.types.Operator, ExportHelper):
+    """Write the head's baked FAP animation to an MPEG-4 .fap file"""
+
+    bl_idname = "fdl.export_fap"
+    bl_label = "Export .fap"
+    filename_ext = ".fap"
+    filter_glob: StringProperty(default="*.fap", options={"HIDDEN"})
+
+    @classmethod
+    def disabled_reason(cls, context):
+        reason = mapped_head_reason(context)
+        if reason is None and bake.baked_action(head_of(context)) is None:
+            reason = f"{head_of(context).name} has no baked FAP animation to export: bake or import first"
+        return reason
+
+    def execute(self, context):
+        from . import fapio
+
+        def work():
+            mesh, armature = rigmap.find_rig(head_of(context))
+            stream = fapio.export_fap(mesh, self.filepath, armature)
+            return f"wrote {Path(self.filepath).name} ({stream.n_frames} frames)"
+        return self.guarded(work)
+
+
+class FDL_OT_generate_shape_keys(FDLOperator, bpy.types.Operator):
+    """Create FAP shape keys on the head from its marked feature points, and its FAP map"""
+
+    bl_idname = "fdl.generate_shape_keys"
+    bl_label = "Generate FAP Shape Keys"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def disabled_reason(cls, context):
+        head = head_of(context)
+        if head is None:
+            return "Choose a head mesh (or make one active)"
+        if context.mode != "OBJECT":
+            return "Switch to Object Mode first"
+        needed = {p for pair in rigmap.FAPU_POINTS.values() for p in pair}
+        prefix = rigmap.FP_PREFIX
+        marked = {g.name[len(prefix):] for g in head.vertex_groups if g.name.startswith(prefix)}
+        missing = sorted(needed - marked, key=lambda s: tuple(int(x) for x in s.split(".")))
+        if missing:
+            return f"Mark feature points first: {head.name} lacks " + ", ".join(missing)
+        return None
+
+    def execute(self, context):
+        from . import shapekeys
+
+        head = head_of(context)
+
+        def work():
+            armature = head.find_armature()
+            report = shapekeys.generate(head, armature)
+            skipped = len(report.skipped)
+            return (f"created {len(report.created)} FAP shape keys on {head.name}"
+                    + (f" ({skipped} FAPs skipped)" if skipped else ""))
+        return self.guarded(work)
+
+
+class FDL_OT_mark_feature_point(FDLOperator, bpy.types.Operator):
+    """Assign the selected vertices to the chosen MPEG-4 feature point (vertex group FP_<point>)"""
+
+    bl_idname = "fdl.mark_feature_point"
+    bl_label = "Mark Feature Point"
+    bl_options = {"REGISTER", "UNDO"}
+
+    replace: BoolProperty(name="Replace", default=True,
+                          description="The selected vertices become the point's only vertices")
+
+    @classmethod
+    def disabled_reason(cls, context):
+        obj = context.edit_object
+        if obj is None or obj.type != "MESH":
+            return "Select vertices of a head mesh in Edit Mode"
+        if obj.data.total_vert_sel == 0:
+            return "Select the vertices that mark the feature point"
+        return None
+
+    def execute(self, context):
+        obj = context.edit_object
+        name = rigmap.FP_PREFIX + settings(context).feature_point
+
+        def work():
+            group = obj.vertex_groups.get(name) or obj.vertex_groups.new(name=name)
+            bm = bmesh.from_edit_mesh(obj.data)
+            layer = bm.verts.layers.deform.verify()
+            count = 0
+            for v in bm.verts:
+                if v.select:
+                    v[layer][group.index] = 1.0
+                    count += 1
+                elif self.replace and group.index in v[layer]:
+                    del v[layer][group.index]
+            bmesh.update_edit_mesh(obj.data)
+            obj.vertex_groups.active_index = group.index
+            return f"{name} marked by {count} vertex(es)"
+        return self.guarded(work)
+
+
+# ------------------------------------------------------------------------------------------------
+# Registration
+classes = (FDL_OT_choose_scene, FDL_OT_bake, FDL_OT_clear, FDL_OT_import_fap, FDL_OT_export_fap,
+           FDL_OT_generate_shape_keys, FDL_OT_mark_feature_point)
+
+
+def register() -> None:
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister() -> None:
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

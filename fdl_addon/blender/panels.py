@@ -1,0 +1,106 @@
+"""The "FDL" tab of the 3D View sidebar: scene and head, bake, ``.fap`` files, rig tools and the
+storyboard editor. Panels only draw; every action is an operator (see :mod:`.ops_scene`,
+:mod:`.ops_storyboard`), which greys itself out with its reason when it cannot run.
+"""
+
+from __future__ import annotations
+
+import bpy
+
+from . import rigmap, storyboard_ui
+from .opsutil import head_of
+
+
+class _FDLPanel:
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "FDL"
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None and hasattr(context.scene, "fdl")
+
+
+class FDL_PT_main(_FDLPanel, bpy.types.Panel):
+    bl_idname = "FDL_PT_main"
+    bl_label = "FDL Animation"
+
+    def draw(self, context):
+        s = context.scene.fdl
+        layout = self.layout
+        row = layout.row(align=True)
+        row.prop(s, "fdl_path", text="Scene")
+        row.operator("fdl.choose_scene", icon="FILEBROWSER", text="")
+        layout.prop(s, "head")
+        head = head_of(context)
+        if head is not None and not rigmap.has_map(head):
+            box = layout.box()
+            box.label(text=f"{head.name} has no FAP map", icon="INFO")
+            box.operator("fdl.generate_shape_keys", icon="SHAPEKEY_DATA")
+        layout.prop(s, "start_frame")
+        row = layout.row(align=True)
+        row.scale_y = 1.4
+        row.operator("fdl.bake", icon="RENDER_ANIMATION")
+        row.operator("fdl.clear", icon="X", text="")
+        if s.last_report:
+            layout.label(text=s.last_report, icon="CHECKMARK")
+
+
+class FDL_PT_fap(_FDLPanel, bpy.types.Panel):
+    bl_idname = "FDL_PT_fap"
+    bl_label = "FAP Files"
+    bl_parent_id = "FDL_PT_main"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        row = self.layout.row(align=True)
+        row.operator("fdl.import_fap", icon="IMPORT")
+        row.operator("fdl.export_fap", icon="EXPORT")
+
+
+class FDL_PT_rig(_FDLPanel, bpy.types.Panel):
+    bl_idname = "FDL_PT_rig"
+    bl_label = "Head Setup"
+    bl_parent_id = "FDL_PT_main"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        s = context.scene.fdl
+        layout = self.layout
+        row = layout.row(align=True)
+        row.prop(s, "feature_point", text="")
+        row.operator("fdl.mark_feature_point", icon="VERTEXSEL", text="Mark")
+        layout.operator("fdl.generate_shape_keys", icon="SHAPEKEY_DATA")
+
+
+class FDL_PT_storyboards(_FDLPanel, bpy.types.Panel):
+    bl_idname = "FDL_PT_storyboards"
+    bl_label = "Storyboards"
+    bl_parent_id = "FDL_PT_main"
+
+    def draw(self, context):
+        s = context.scene.fdl
+        layout = self.layout
+        row = layout.row(align=True)
+        row.label(text=storyboard_ui.source_label(s))
+        row.operator("fdl.storyboard_load", icon="FILE_REFRESH", text="")
+        layout.label(text="Expressions")
+        storyboard_ui.draw_expressions(layout, s)
+        layout.label(text="Eyes")
+        storyboard_ui.draw_eyes(layout, s)
+        layout.operator("fdl.storyboard_save", icon="FILE_TICK")
+
+
+# ------------------------------------------------------------------------------------------------
+# Registration
+classes = (FDL_PT_main, FDL_PT_fap, FDL_PT_rig, FDL_PT_storyboards)
+
+
+def register() -> None:
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister() -> None:
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

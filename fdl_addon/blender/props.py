@@ -1,0 +1,193 @@
+"""The add-on's settings stored in the .blend: ``Scene.fdl`` (scene file, head, storyboards).
+
+:class:`FDL_SceneSettings` holds the chosen FDL scene and head, and the expression and eye
+storyboards being edited as collections of :class:`FDL_ExpressionItem` / :class:`FDL_EyeItem`.
+:func:`storyboard_to_items` and :func:`items_to_storyboard` convert between those and the
+engine's storyboard entries.
+"""
+
+from __future__ import annotations
+
+import bpy
+from bpy.props import (
+    BoolProperty,
+    CollectionProperty,
+    EnumProperty,
+    FloatProperty,
+    IntProperty,
+    PointerProperty,
+    StringProperty,
+)
+
+from ..engine.faps import FAPS
+from ..engine.storyboard import DIRECTIONS, EYE_SIGNATURES, GAZE_MODES, ExpressionEntry, EyeEntry
+from . import rigmap
+
+_BEHAVIOUR_HELP = {
+    "default": "Eyes Alive saccades: talking or listening, with a share of mutual gaze",
+    "lookTo": "Look in a direction by a number of degrees, optionally turning the head",
+    "pursuit": "Follow a target moving in a direction (smooth pursuit)",
+    "concentration": "Gaze aversion while thinking",
+    "discomfort": "Restless looking away",
+    "distress": "Frequent downward glances",
+    "ironic": "An eye roll",
+}
+BEHAVIOUR_ITEMS = [(b, b, _BEHAVIOUR_HELP.get(b, b)) for b in EYE_SIGNATURES]
+DIRECTION_ITEMS = [(d, d, f"Gaze {d}") for d in DIRECTIONS]
+MODE_ITEMS = [(m, m, f"Gaze pattern while {m}") for m in GAZE_MODES]
+
+
+def _fp_key(name: str):
+    return tuple(int(x) for x in name.split("."))
+
+
+#: MPEG-4 feature points a head may mark: those FAPs move plus those the FAPU are measured from.
+FEATURE_POINTS = sorted({f.feature_point for f in FAPS if f.feature_point}
+                        | {p for pair in rigmap.FAPU_POINTS.values() for p in pair}, key=_fp_key)
+
+
+def _feature_point_items():
+    moved_by: dict[str, list[str]] = {}
+    for f in FAPS:
+        if f.feature_point:
+            moved_by.setdefault(f.feature_point, []).append(f.name)
+    items = []
+    for fp in FEATURE_POINTS:
+        used = ", ".join(moved_by.get(fp, [])[:3]) or "FAPU reference"
+        items.append((fp, f"FP {fp}", f"Feature point {fp} ({used})"))
+    return items
+
+
+FEATURE_POINT_ITEMS = _feature_point_items()
+
+
+def _mark_dirty(self, context):
+    if context.scene is not None and hasattr(context.scene, "fdl"):
+        context.scene.fdl.storyboard_dirty = True
+
+
+def _expression_names(self, context, edit_text):
+    from ..engine.expressions import ExpressionDatabase
+
+    return [n for n in ExpressionDatabase.load().names() if edit_text.lower() in n.lower()]
+
+
+class FDL_ExpressionItem(bpy.types.PropertyGroup):
+    """One entry of the expression storyboard."""
+
+    name: StringProperty(name="Expression", description="Expression from the emotional database",
+                         default="joy", search=_expression_names, update=_mark_dirty)
+    frames: IntProperty(name="Frames", description="How long the expression lasts, in frames",
+                        default=25, min=1, soft_max=1000, update=_mark_dirty)
+    intensity: FloatProperty(name="Intensity", description="1 plays the database pose, 0 the neutral face",
+                             default=1.0, min=0.0, max=2.0, update=_mark_dirty)
+
+
+class FDL_EyeItem(bpy.types.PropertyGroup):
+    """One entry of the eye storyboard; which fields apply depends on the behaviour."""
+
+    behaviour: EnumProperty(name="Behaviour", items=BEHAVIOUR_ITEMS, default="default", update=_mark_dirty)
+    frames: IntProperty(name="Frames", description="How long the behaviour lasts, in frames",
+                        default=25, min=1, soft_max=1000, update=_mark_dirty)
+    direction: EnumProperty(name="Direction", items=DIRECTION_ITEMS, default="left", update=_mark_dirty)
+    magnitude: FloatProperty(name="Magnitude", description="Gaze angle in degrees", default=10.0,
+                             min=0.0, max=60.0, update=_mark_dirty)
+    head: BoolProperty(name="Head", description="Turn the head along with the eyes", default=False,
+                       update=_mark_dirty)
+    mode: EnumProperty(name="Mode", items=MODE_ITEMS, default="talking", update=_mark_dirty)
+    param1: FloatProperty(name="Parameter", description="Share of mutual gaze, or the behaviour's intensity",
+                          default=0.5, min=0.0, max=1.0, update=_mark_dirty)
+    param2: FloatProperty(name="Second parameter", description="Discomfort's second parameter",
+                          default=0.5, min=0.0, max=1.0, update=_mark_dirty)
+
+
+def _head_poll(self, obj):
+    return obj.type == "MESH"
+
+
+class FDL_SceneSettings(bpy.types.PropertyGroup):
+    """The FDL scene baked in this Blender scene, its head, and the storyboards being edited."""
+
+    fdl_path: StringProperty(name="FDL Scene", description="The FDL (Lua) scene file to animate",
+                             subtype="FILE_PATH")
+    head: PointerProperty(name="Head", type=bpy.types.Object, poll=_head_poll,
+                          description="The head mesh to animate (a mesh with a FAP map)")
+    start_frame: IntProperty(name="Start Frame", description="Frame the animation starts on", default=1)
+    expressions: CollectionProperty(type=FDL_ExpressionItem)
+    expression_index: IntProperty(name="Active Expression", default=0)
+    eyes: CollectionProperty(type=FDL_EyeItem)
+    eye_index: IntProperty(name="Active Eye Behaviour", default=0)
+    storyboard_path: StringProperty(name="Storyboards From", description="The FDL file the lists were "
+                                    "loaded from", subtype="FILE_PATH")
+    storyboard_dirty: BoolProperty(name="Unsaved Storyboard Edits", default=False)
+    feature_point: EnumProperty(name="Feature Point", items=FEATURE_POINT_ITEMS,
+                                description="MPEG-4 feature point the selected vertices mark")
+    last_report: StringProperty(name="Last Bake", description="What the last bake did")
+
+
+# -- conversions ---------------------------------------------------------------------------------
+def storyboard_to_items(settings, expressions, eyes) -> None:
+    """Fill the UI lists from engine entries."""
+    settings.expressions.clear()
+    for e in expressions:
+        item = settings.expressions.add()
+        item.name, item.frames, item.intensity = e.name, e.frames, e.intensity
+    settings.eyes.clear()
+    for e in eyes:
+        item = settings.eyes.add()
+        item.behaviour, item.frames = e.behaviour, e.frames
+        if e.direction is not None:
+            item.direction = e.direction
+        if e.magnitude is not None:
+            item.magnitude = e.magnitude
+        item.head = e.head
+        if e.mode is not None:
+            item.mode = e.mode
+        if e.params:
+            item.param1 = e.params[0]
+        if len(e.params) > 1:
+            item.param2 = e.params[1]
+    settings.expression_index = min(settings.expression_index, max(len(expressions) - 1, 0))
+    settings.eye_index = min(settings.eye_index, max(len(eyes) - 1, 0))
+    settings.storyboard_dirty = False
+
+
+def eye_fields(behaviour: str) -> list[str]:
+    """The item properties an eye behaviour uses, in FDL argument order (frames last)."""
+    names, params = [], iter(("param1", "param2"))
+    for kind in EYE_SIGNATURES[behaviour]:
+        names.append(next(params) if kind == "param" else kind)
+    return names
+
+
+def items_to_storyboard(settings) -> tuple[list[ExpressionEntry], list[EyeEntry]]:
+    """Engine entries from the UI lists (validated later, when saved)."""
+    expressions = [ExpressionEntry(i.name.strip(), int(i.frames), round(float(i.intensity), 4), k)
+                   for k, i in enumerate(settings.expressions, 1)]
+    eyes = []
+    for k, item in enumerate(settings.eyes, 1):
+        used = eye_fields(item.behaviour)
+        params = tuple(round(float(getattr(item, p)), 4) for p in ("param1", "param2") if p in used)
+        eyes.append(EyeEntry(item.behaviour, int(item.frames), k,
+                             direction=item.direction if "direction" in used else None,
+                             magnitude=round(float(item.magnitude), 4) if "magnitude" in used else None,
+                             head=bool(item.head) if "head" in used else False,
+                             mode=item.mode if "mode" in used else None, params=params))
+    return expressions, eyes
+
+
+# ------------------------------------------------------------------------------------------------
+# Registration
+classes = (FDL_ExpressionItem, FDL_EyeItem, FDL_SceneSettings)
+
+
+def register() -> None:
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    bpy.types.Scene.fdl = PointerProperty(type=FDL_SceneSettings)
+
+
+def unregister() -> None:
+    del bpy.types.Scene.fdl
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

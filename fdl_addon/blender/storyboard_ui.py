@@ -1,0 +1,121 @@
+"""Drawing the storyboards: UI lists of expression and eye entries, and the active entry's fields.
+
+Each row shows an entry in FDL terms (``joy 40 x0.8``, ``lookTo left 15° head 20``); the box under
+a list edits the active entry, showing only the fields its behaviour takes.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import bpy
+
+from .props import eye_fields
+
+
+class FDL_UL_expressions(bpy.types.UIList):
+    """The expression storyboard, in order"""
+
+    bl_idname = "FDL_UL_expressions"
+
+    def draw_item(self, context, layout, data, item, icon, active_data, active_property, index=0, flt_flag=0):
+        row = layout.row(align=True)
+        row.label(text=f"{index + 1}.")
+        row.prop(item, "name", text="", emboss=False)
+        row.prop(item, "frames", text="", emboss=False)
+        row.prop(item, "intensity", text="", emboss=False)
+
+
+class FDL_UL_eyes(bpy.types.UIList):
+    """The eye storyboard, in order"""
+
+    bl_idname = "FDL_UL_eyes"
+
+    def draw_item(self, context, layout, data, item, icon, active_data, active_property, index=0, flt_flag=0):
+        row = layout.row(align=True)
+        row.label(text=f"{index + 1}. {describe_eye(item)}")
+        row.prop(item, "frames", text="", emboss=False)
+
+
+def describe_eye(item) -> str:
+    """A short FDL-like line for an eye entry (without its duration)."""
+    parts = [item.behaviour]
+    for name in eye_fields(item.behaviour):
+        if name == "frames":
+            continue
+        if name == "direction":
+            parts.append(item.direction)
+        elif name == "magnitude":
+            parts.append(f"{item.magnitude:g}°")
+        elif name == "head":
+            parts.append("+head" if item.head else "")
+        elif name == "mode":
+            parts.append(item.mode)
+        else:
+            parts.append(f"{getattr(item, name):.2g}")
+    return " ".join(p for p in parts if p)
+
+
+def _list_buttons(column, which: str) -> None:
+    column.operator("fdl.storyboard_add", icon="ADD", text="").storyboard = which
+    column.operator("fdl.storyboard_remove", icon="REMOVE", text="").storyboard = which
+    column.separator()
+    up = column.operator("fdl.storyboard_move", icon="TRIA_UP", text="")
+    up.storyboard, up.direction = which, "UP"
+    down = column.operator("fdl.storyboard_move", icon="TRIA_DOWN", text="")
+    down.storyboard, down.direction = which, "DOWN"
+
+
+def draw_expressions(layout, settings) -> None:
+    row = layout.row()
+    row.template_list("FDL_UL_expressions", "", settings, "expressions", settings, "expression_index", rows=4)
+    _list_buttons(row.column(align=True), "EXPRESSIONS")
+    if 0 <= settings.expression_index < len(settings.expressions):
+        item = settings.expressions[settings.expression_index]
+        box = layout.box()
+        box.use_property_split = True
+        box.prop(item, "name")
+        box.prop(item, "frames")
+        box.prop(item, "intensity", slider=True)
+
+
+def draw_eyes(layout, settings) -> None:
+    row = layout.row()
+    row.template_list("FDL_UL_eyes", "", settings, "eyes", settings, "eye_index", rows=4)
+    _list_buttons(row.column(align=True), "EYES")
+    if 0 <= settings.eye_index < len(settings.eyes):
+        item = settings.eyes[settings.eye_index]
+        box = layout.box()
+        box.use_property_split = True
+        box.prop(item, "behaviour")
+        for name in eye_fields(item.behaviour):
+            label = {"param1": "Intensity", "param2": "Second"}.get(name)
+            if item.behaviour == "default" and name == "param1":
+                label = "Mutual Gaze"
+            if label:
+                box.prop(item, name, text=label)
+            else:
+                box.prop(item, name)
+
+
+def source_label(settings) -> str:
+    """Which file the lists were loaded from, for the panel."""
+    if not settings.storyboard_path:
+        return "Storyboards not loaded"
+    name = Path(bpy.path.abspath(settings.storyboard_path)).name
+    return f"From {name}" + (" (unsaved edits)" if settings.storyboard_dirty else "")
+
+
+# ------------------------------------------------------------------------------------------------
+# Registration
+classes = (FDL_UL_expressions, FDL_UL_eyes)
+
+
+def register() -> None:
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister() -> None:
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

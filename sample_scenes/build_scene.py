@@ -1,0 +1,71 @@
+"""Build the sample scene: a bundled head with a camera and a light, set up for quick renders.
+
+    python sample_scenes/build_scene.py [--rig rigs/round_head.blend] [--out out/sample_scene.blend]
+
+Opens the bundled head, frames it with a camera from the front, adds a sun light, picks Workbench
+with the materials' colours at 320x320 pixels (no GPU needed), and saves the scene. The README's
+main command then bakes ``sample.fdl`` onto it and renders PNG frames::
+
+    python -m fdl_addon bake sample_scenes/sample.fdl --rig out/sample_scene.blend \\
+        --out out/sample_baked.blend --render out/frames --frames 1:200:10
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+import bpy  # noqa: E402
+
+from fdl_addon.blender import jobs, render, rigmap  # noqa: E402
+from fdl_addon.engine.errors import FDLInputError  # noqa: E402
+
+RESOLUTION = (320, 320)
+
+
+def build(rig: Path, out: Path) -> str:
+    """Open ``rig``, stage it for rendering and save the result as ``out``; returns the head's name."""
+    jobs.open_rig(rig)
+    scene = bpy.context.scene
+    head, _armature = rigmap.find_rig(None)
+    for obj in [o for o in scene.objects if o.type in ("CAMERA", "LIGHT")]:
+        bpy.data.objects.remove(obj)
+    render.frame_camera(scene, head)
+    light = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", type="SUN"))
+    light.data.energy = 3.0
+    light.rotation_euler = (0.9, 0.0, -0.5)
+    scene.collection.objects.link(light)
+    world = scene.world or bpy.data.worlds.new("World")
+    world.color = (0.18, 0.2, 0.23)
+    scene.world = world
+    scene.render.engine = "BLENDER_WORKBENCH"
+    scene.display.shading.light = "STUDIO"
+    scene.display.shading.color_type = "MATERIAL"
+    scene.render.resolution_x, scene.render.resolution_y = RESOLUTION
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = "PNG"
+    jobs.save_blend(out)
+    return head.name
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rig", type=Path, default=REPO / "rigs" / "round_head.blend")
+    parser.add_argument("--out", type=Path, default=REPO / "out" / "sample_scene.blend")
+    args = parser.parse_args(argv)
+    try:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        name = build(args.rig, args.out)
+    except FDLInputError as exc:
+        print(f"build_scene: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"wrote {args.out} (head {name!r}, camera, light; Workbench {RESOLUTION[0]}x{RESOLUTION[1]})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
