@@ -7,6 +7,10 @@ OUT := out
 
 sample: setup
 	$(PY) -m fdl_addon.engine run sample_scenes/sample.fdl -o $(OUT)/sample.fap
+	$(PY) sample_scenes/build_scene.py --rig rigs/round_head.blend --out $(OUT)/sample_scene.blend
+	$(PY) -m fdl_addon bake sample_scenes/sample.fdl --rig $(OUT)/sample_scene.blend \
+	    --out $(OUT)/sample_baked.blend --render $(OUT)/frames --frames ::10
+	@echo "rendered frames: $(OUT)/frames/"
 
 setup: .venv/.installed
 
@@ -23,6 +27,9 @@ test: setup
 
 lint: setup
 	$(PY) -m ruff check .
+
+extension: setup
+	$(PY) tools/build_extension.py
 
 bench: setup
 	for b in bench/*.py; do $(PY) $$b || exit 1; done
