@@ -137,3 +137,14 @@ def test_failed_write_leaves_no_file(tmp_path):
     with pytest.raises(ValueError, match="non-finite"):
         write_fap(s, target)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_written_files_get_ordinary_permissions(tmp_path):
+    import os
+    import stat
+
+    path = tmp_path / "perm.fap"
+    write_fap(_stream(), path)
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask

@@ -68,14 +68,22 @@ def format_fap(stream: FapStream, name: str | None = None) -> str:
     return "".join(out)
 
 
-def write_atomic(path: str | os.PathLike, text: str) -> None:
+def write_atomic(path: str | os.PathLike, text: str, *, encoding: str = "utf-8", newline: str = "\n") -> None:
     """Write ``text`` to ``path`` so that readers see the old file or the whole new one, never a
-    partial file: write a temporary file beside it, then rename."""
+    partial file: write a temporary file beside it, then rename. An existing file keeps its
+    permissions; a new one gets the usual ones (0666 less the umask)."""
     path = Path(path)
+    if path.exists():
+        mode = path.stat().st_mode & 0o777
+    else:
+        umask = os.umask(0)
+        os.umask(umask)
+        mode = 0o666 & ~umask
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
     try:
-        with os.fdopen(fd, "w", encoding="ascii", newline="\n") as fh:
+        with os.fdopen(fd, "w", encoding=encoding, newline=newline) as fh:
             fh.write(text)
+        os.chmod(tmp, mode)
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -87,7 +95,7 @@ def write_atomic(path: str | os.PathLike, text: str) -> None:
 
 def write_fap(stream: FapStream, path: str | os.PathLike, name: str | None = None) -> None:
     """Write ``stream`` to ``path`` atomically in the canonical ASCII layout."""
-    write_atomic(path, format_fap(stream, name or Path(path).name))
+    write_atomic(path, format_fap(stream, name or Path(path).name), encoding="ascii")
 
 
 # -- reading ------------------------------------------------------------------------------------

@@ -19,13 +19,13 @@ means something else. Unchanged storyboards are not written at all.
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from . import luasource
 from .errors import FDLInputError, FDLScriptError
+from .fapfile import write_atomic
 from .fdlwrite import (
     GLOBALS,
     INDENT,
@@ -62,20 +62,8 @@ def read_text(path: Path) -> str:
 
 
 def write_text(path: Path, text: str) -> None:
-    """Write UTF-8 ``text`` atomically (a temporary file beside ``path``, then a rename); the
-    existing file's permissions are kept."""
-    mode = path.stat().st_mode & 0o777 if path.exists() else None
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        if mode is not None:
-            os.chmod(tmp, mode)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write UTF-8 ``text`` atomically, keeping its line endings and the file's permissions."""
+    write_atomic(path, text, newline="")
 
 
 def _newline(text: str) -> str:
