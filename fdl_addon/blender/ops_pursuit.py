@@ -202,7 +202,6 @@ class FaceFollower:
         self.record = record
         self.session = FollowFaces(source, fps, mirrored=mirrored, head=head, seed=seed, record=record)
         self.applied = -1                  # index of the last frame applied
-        self.ticks = 0
 
     def start(self) -> FaceFollower:
         """Open the camera or video and start tracking; FDLInputError when it cannot be opened."""
@@ -217,7 +216,6 @@ class FaceFollower:
     def step(self):
         """Render what is due and apply the newest frame to the rig; returns that frame (or None)."""
         frame = self.session.tick()
-        self.ticks += 1
         if frame is not None and frame.index != self.applied:
             self.rig.apply(frame.values)
             self.applied = frame.index
@@ -237,8 +235,7 @@ class FaceFollower:
         """The recording restricted to the FAPs played on the rig (no idle head unless asked)."""
         keep = np.zeros(stream.values.shape[1], bool)
         keep[[n - 1 for n in self.rig.faps]] = True
-        out = FapStream(np.where(keep, stream.values, 0.0), stream.mask & keep, stream.fps, "follow faces")
-        return out
+        return FapStream(np.where(keep, stream.values, 0.0), stream.mask & keep, stream.fps, "follow faces")
 
 
 # -- the operator --------------------------------------------------------------------------------------
@@ -264,13 +261,17 @@ class FDL_OT_follow_faces(bpy.types.Operator):
     bl_label = "Follow Faces"
     bl_options = {"UNDO"}
     running = False                 # one session at a time
+    stop_requested = False          # set by fdl.follow_faces_stop, seen on the next tick
 
     source: EnumProperty(name="Source", default="CAMERA", items=[
         ("CAMERA", "Camera", "Follow the face a webcam sees"),
         ("FILE", "Video File", "Follow the face in a video file")])
     camera: IntProperty(name="Camera", default=0, min=0, max=63,
                         description="Index of the webcam (0 is the first one)")
-    filepath: StringProperty(name="Video", subtype="FILE_PATH", description="Video file to follow")
+    filepath: StringProperty(name="Video", subtype="FILE_PATH", description="Video file to follow",
+                             options={"SKIP_SAVE"})
+    filter_movie: BoolProperty(default=True, options={"HIDDEN", "SKIP_SAVE"})
+    filter_folder: BoolProperty(default=True, options={"HIDDEN", "SKIP_SAVE"})
     mirrored: BoolProperty(name="Mirrored", default=False,
                            description="The images are mirrored (a selfie view): swap left and right")
     head: BoolProperty(name="Head Follow", default=False, description="Turn the head along with the eyes")
@@ -321,21 +322,34 @@ class FDL_OT_follow_faces(bpy.types.Operator):
         return True
 
     def invoke(self, context, event):
-        if self.source == "FILE" and not self.filepath and context.window is not None:
-            context.window_manager.fileselect_add(self)
+        if bpy.app.background or context.window is None:
+            return self.execute(context)
+        if self.source == "FILE" and not self.filepath:
+            context.window_manager.fileselect_add(self)          # the options show beside the files
             return {"RUNNING_MODAL"}
-        return self.execute(context)
+        return context.window_manager.invoke_props_dialog(self, title="Follow Faces", confirm_text="Start")
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        space = context.space_data
+        if space is None or space.type != "FILE_BROWSER":          # the browser chooses the file
+            layout.prop(self, "source")
+            layout.prop(self, "camera" if self.source == "CAMERA" else "filepath")
+        for name in ("mirrored", "head", "record"):
+            layout.prop(self, name)
 
     def execute(self, context):
         if bpy.app.background or context.window is None:
             return self._run_to_end(context)
         if not self._begin(context):
             return {"CANCELLED"}
-        FDL_OT_follow_faces.running = True
+        FDL_OT_follow_faces.running, FDL_OT_follow_faces.stop_requested = True, False
         wm = context.window_manager
         self._timer = wm.event_timer_add(1.0 / self._follower.session.fps, window=context.window)
         wm.modal_handler_add(self)
-        context.workspace.status_text_set("FDL: following faces (Esc or right-click stops)")
+        if context.workspace is not None:
+            context.workspace.status_text_set("FDL: following faces (Esc or right-click stops)")
         return {"RUNNING_MODAL"}
 
     def _run_to_end(self, context):
@@ -358,15 +372,17 @@ class FDL_OT_follow_faces(bpy.types.Operator):
         if event.type in ("ESC", "RIGHTMOUSE") and event.value == "PRESS":
             return self._finish(context)
         if event.type == "TIMER":
+            if FDL_OT_follow_faces.stop_requested:                # the panel's Stop button
+                return self._finish(context)
             return self.step(context)
         return {"PASS_THROUGH"}
 
     def step(self, context) -> set[str]:
         """The per-tick logic: apply the newest frame; stop when a video file has ended or the
-        source fails. Returns the operator status ({'RUNNING_MODAL'} while it goes on)."""
+        source fails (after its report, what was recorded is still baked). Returns the operator
+        status ({'RUNNING_MODAL'} while it goes on)."""
         if not self._guarded(self._follower.step):
-            self._finish(context)
-            return {"CANCELLED"}
+            return self._finish(context)
         if self._follower.finished:
             return self._finish(context)
         return {"RUNNING_MODAL"}
@@ -402,7 +418,7 @@ class FDL_OT_follow_faces(bpy.types.Operator):
         return True
 
     def _end_ui(self, context) -> None:
-        FDL_OT_follow_faces.running = False
+        FDL_OT_follow_faces.running = FDL_OT_follow_faces.stop_requested = False
         timer = getattr(self, "_timer", None)
         if timer is not None:
             context.window_manager.event_timer_remove(timer)
@@ -413,7 +429,7 @@ class FDL_OT_follow_faces(bpy.types.Operator):
     def cancel(self, context):
         # Blender ends the operator itself (a file is loaded, the window closes): stop the worker
         # threads and the timer, but touch no scene data, which may already be gone.
-        FDL_OT_follow_faces.running = False
+        FDL_OT_follow_faces.running = FDL_OT_follow_faces.stop_requested = False
         follower = getattr(self, "_follower", None)
         if follower is not None:
             follower.session.stop()
@@ -423,9 +439,27 @@ class FDL_OT_follow_faces(bpy.types.Operator):
             self._timer = None
 
 
+class FDL_OT_follow_faces_stop(bpy.types.Operator):
+    """Stop following faces (bakes the motion when Record is on)"""
+
+    bl_idname = "fdl.follow_faces_stop"
+    bl_label = "Stop Following"
+
+    @classmethod
+    def poll(cls, context):
+        if not FDL_OT_follow_faces.running:
+            cls.poll_message_set("Not following faces")
+            return False
+        return True
+
+    def execute(self, context):
+        FDL_OT_follow_faces.stop_requested = True
+        return {"FINISHED"}
+
+
 # ------------------------------------------------------------------------------------------------
 # Registration
-classes = (FDL_OT_follow_faces,)
+classes = (FDL_OT_follow_faces, FDL_OT_follow_faces_stop)
 
 
 def register() -> None:

@@ -93,7 +93,24 @@ class FDL_PT_storyboards(_FDLPanel, bpy.types.Panel):
 
 # ------------------------------------------------------------------------------------------------
 # Registration
-classes = (FDL_PT_main, FDL_PT_fap, FDL_PT_rig, FDL_PT_storyboards)
+class FDL_PT_follow(_FDLPanel, bpy.types.Panel):
+    bl_idname = "FDL_PT_follow"
+    bl_label = "Follow Faces"
+    bl_parent_id = "FDL_PT_main"
+
+    def draw(self, context):
+        from .ops_pursuit import FDL_OT_follow_faces
+
+        layout = self.layout
+        if FDL_OT_follow_faces.running:
+            layout.operator("fdl.follow_faces_stop", icon="PAUSE")
+            return
+        row = layout.row(align=True)
+        row.operator("fdl.follow_faces", text="Follow Camera", icon="OUTLINER_OB_CAMERA").source = "CAMERA"
+        row.operator("fdl.follow_faces", text="Follow Video…", icon="FILE_MOVIE").source = "FILE"
+
+
+classes = (FDL_PT_main, FDL_PT_fap, FDL_PT_rig, FDL_PT_storyboards, FDL_PT_follow)
 
 
 def register() -> None:

@@ -17,7 +17,6 @@ def run(*args):
                           capture_output=True, text=True, timeout=180)
 
 
-@pytest.mark.skipif(not JOY.exists(), reason="shared interop files not present")
 def test_bake_a_fap_file_onto_a_rig_and_save(tmp_path):
     out = tmp_path / "joy.blend"
     done = run(JOY, "--rig", RIG_FILES["long"], "--out", out)

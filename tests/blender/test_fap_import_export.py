@@ -9,9 +9,9 @@ from fdl_addon.blender import bake, fapio
 from fdl_addon.engine.fapfile import read_fap
 
 FILES = sorted(INTEROP.glob("*.fap"))
+assert FILES, f"no .fap files in {INTEROP}"
 
 
-@pytest.mark.skipif(not FILES, reason="shared interop files not present")
 @pytest.mark.parametrize("path", FILES, ids=[p.name for p in FILES])
 def test_interop_file_imports_and_round_trips(path, tmp_path):
     mesh, armature = open_rig("round")

@@ -24,7 +24,7 @@ REPO = Path(__file__).resolve().parents[2]
 SAMPLES = REPO / "sample_scenes"
 RESULT_PREFIX = "RESULT "
 
-pytest.importorskip("bpy", reason="the extension tests need the bpy module")
+import bpy  # noqa: F401,E402  (the extension tests need the bpy module)
 
 
 class BpyRun:
