@@ -462,11 +462,4 @@ class FDL_OT_follow_faces_stop(bpy.types.Operator):
 classes = (FDL_OT_follow_faces, FDL_OT_follow_faces_stop)
 
 
-def register() -> None:
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister() -> None:
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(classes)

@@ -311,11 +311,4 @@ classes = (FDL_OT_choose_scene, FDL_OT_bake, FDL_OT_clear, FDL_OT_import_fap, FD
            FDL_OT_generate_shape_keys, FDL_OT_mark_feature_point)
 
 
-def register() -> None:
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister() -> None:
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(classes)

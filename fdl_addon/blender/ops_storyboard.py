@@ -191,11 +191,4 @@ classes = (FDL_OT_storyboard_load, FDL_OT_storyboard_save, FDL_OT_storyboard_add
            FDL_OT_storyboard_move)
 
 
-def register() -> None:
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister() -> None:
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(classes)

@@ -113,11 +113,4 @@ class FDL_PT_follow(_FDLPanel, bpy.types.Panel):
 classes = (FDL_PT_main, FDL_PT_fap, FDL_PT_rig, FDL_PT_storyboards, FDL_PT_follow)
 
 
-def register() -> None:
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister() -> None:
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(classes)

@@ -111,11 +111,4 @@ def source_label(settings) -> str:
 classes = (FDL_UL_expressions, FDL_UL_eyes)
 
 
-def register() -> None:
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister() -> None:
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(classes)
