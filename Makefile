@@ -1,9 +1,11 @@
 # The two commands of the README: `make sample` (set up everything, bake and render the sample)
 # and `make test`. Everything runs with .venv/bin/python.
 PY := .venv/bin/python
+PY45 := .venv-4.5/bin/python
+BPY45 := 4.5.15
 OUT := out
 
-.PHONY: sample setup test lint bench extension clean
+.PHONY: sample setup setup-4.5 test lint bench extension clean
 
 sample: setup
 	$(PY) -m fdl_addon.engine run sample_scenes/sample.fdl -o $(OUT)/sample.fap
@@ -15,15 +17,26 @@ sample: setup
 setup: .venv/.installed
 
 .venv/.installed: pyproject.toml
-	@command -v espeak-ng >/dev/null || { apt-get update -qq && apt-get install -y -qq espeak-ng sox; }
+	@command -v espeak-ng >/dev/null && command -v sox >/dev/null || \
+	    { apt-get update -qq && apt-get install -y -qq espeak-ng sox; }
 	python3.11 -m venv .venv || python3 -m venv .venv
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e ".[dev]"
 	mkdir -p $(OUT)
 	touch $@
 
-test: setup
+# The whole suite on Blender 5.0, then the Blender-layer tests again on Blender 4.5 LTS.
+test: setup setup-4.5
 	$(PY) -m pytest -q
+	$(PY45) -m pytest -q tests/blender tests/blender_ext tests/blender_pursuit
+
+setup-4.5: .venv-4.5/.installed
+
+.venv-4.5/.installed: pyproject.toml
+	python3.11 -m venv .venv-4.5 || python3 -m venv .venv-4.5
+	$(PY45) -m pip install -q --upgrade pip
+	$(PY45) -m pip install -q -e . "bpy==$(BPY45)" pytest scipy scikit-image
+	touch $@
 
 lint: setup
 	$(PY) -m ruff check .

@@ -53,7 +53,10 @@ def run_bpy(tmp_path):
                     f"sys.path.insert(0, {str(REPO)!r})\n" if repo_on_path else "import json, sys\n")
         preamble += ("def report(**values):\n"
                      f"    print({RESULT_PREFIX!r} + json.dumps(values), flush=True)\n")
-        script.write_text(preamble + textwrap.dedent(code), encoding="utf-8")
+        # bpy 4.5 as a module may crash while tearing down at interpreter exit (after the work is
+        # done and reported); a script that got to its end leaves without that teardown.
+        ending = "\nimport os as _os\nsys.stdout.flush()\nsys.stderr.flush()\n_os._exit(0)\n"
+        script.write_text(preamble + textwrap.dedent(code) + ending, encoding="utf-8")
         env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "blender_user"), PYTHONNOUSERSITE="1")
         env.pop("PYTHONPATH", None)
         proc = subprocess.run([sys.executable, str(script)], cwd=tmp_path, env=env, capture_output=True,
