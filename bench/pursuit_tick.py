@@ -17,7 +17,7 @@ import bpy
 import numpy as np
 
 from fdl_addon.blender import rigmap
-from fdl_addon.blender.ops_pursuit import FaceFollower
+from fdl_addon.blender.live import FaceFollower
 from fdl_addon.engine.interactive import synthetic
 
 RIGS = Path(__file__).resolve().parents[1] / "rigs"

@@ -14,7 +14,7 @@ from mathutils import Vector
 from pursuit_path import N_FRAMES, SPANS
 
 from fdl_addon.blender import action_api, bake, rigmap
-from fdl_addon.blender.ops_pursuit import FaceFollower, LiveRig
+from fdl_addon.blender.live import FaceFollower, LiveRig
 from fdl_addon.engine.stream import FapStream
 
 EYES = ("eye.L", "eye.R")

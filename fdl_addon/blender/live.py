@@ -1,0 +1,228 @@
+"""Playing FAP frames on a rig live, for "Following Faces".
+
+:class:`LiveRig` applies one FAP frame to a rig: it calibrates the rig once (:mod:`.calibrate`) and
+then turns each frame's values into shape-key weights and bone rotations with the baker's own rules,
+so what plays live is what a bake of the same frames shows. :class:`FaceFollower` joins it to the
+engine's :class:`~fdl_addon.engine.interactive.session.FollowFaces` session (tracker worker threads
+in the engine; Blender data is only touched on the main thread, in :meth:`FaceFollower.step`).
+"""
+
+from __future__ import annotations
+
+import bisect
+
+import bpy
+import numpy as np
+from mathutils import Quaternion, Vector
+
+from ..engine.faps import EYEBALLS, EYELIDS, HEAD
+from ..engine.stream import FapStream
+from . import bake, calibrate, quat, rigmap
+from .calibrate import ChainPlan
+from .rigmap import RigError
+
+#: FAPs the eyes carry (lids follow the eyeballs' pitch, and blink) and those of a following head.
+EYE_FAPS = EYELIDS + EYEBALLS
+HEAD_FAPS = HEAD
+
+
+def _axis_name(axis_face: np.ndarray) -> str:
+    return next(k for k, v in calibrate.AXES.items() if np.allclose(v, axis_face))
+
+
+def chain_weights(value: float, plan: ChainPlan) -> list[float]:
+    """The weights of one chain's keys for one FAP value: :func:`.bake.chain_weights` for a single
+    frame, in plain floats (a tick cannot afford a dozen numpy calls per chain)."""
+    if plan.side == "pos":
+        a, sign = max(value, 0.0), 1.0
+    elif plan.side == "neg":
+        a, sign = max(-value, 0.0), 1.0
+    else:
+        a, sign = abs(value), (value > 0) - (value < 0)
+    at = plan.at.tolist()
+    m = len(at)
+    w = [0.0] * m
+    if a > at[-1]:
+        w[-1] = a / at[-1]
+    else:
+        knots = [0.0, *at]
+        seg = min(max(bisect.bisect_right(knots, a) - 1, 0), m - 1)
+        t = min(max((a - knots[seg]) / (knots[seg + 1] - knots[seg]), 0.0), 1.0)
+        w[seg] = t
+        if seg > 0:
+            w[seg - 1] = 1.0 - t
+    w = [x * sign for x in w]
+    lo = plan.slider_min if plan.side == "both" else 0.0
+    w[-1] = min(max(w[-1], lo), plan.slider_max)
+    return w
+
+
+class LiveRig:
+    """Applies FAP frames to the rig ``mesh`` (and ``armature``) for the FAPs in ``wanted``.
+
+    Everything that can fail is checked here, before anything is written. The rig is looked up by
+    name on every frame, so an undo or a deleted object ends in a RigError, not a crash.
+    """
+
+    def __init__(self, mesh, armature, wanted):
+        fmap = rigmap.load_map(mesh)
+        self.faps = sorted(set(wanted) & set(fmap.targets))
+        self.mesh_name = mesh.name
+        self.armature_name = armature.name if armature is not None else ""
+        cal = calibrate.calibrate(mesh, armature, fmap, set(self.faps))
+        self.chains: list[tuple[int, ChainPlan]] = []
+        # bone -> {axis name: (rotation axis in the bone's rest space, [(column, plan)])}
+        self.rotations: dict[str, dict[str, tuple[Vector, list]]] = {}
+        self.locations: dict[str, list[tuple[int, Vector]]] = {}    # bone -> [(column, offset per unit)]
+        eye = np.eye(3)
+        for number in self.faps:
+            for plan in cal.plans[number]:
+                if isinstance(plan, ChainPlan):
+                    self.chains.append((number - 1, plan))
+                elif plan.mode == "location":
+                    step = Vector((plan.to_bone @ plan.axis_face * plan.unit).tolist())
+                    self.locations.setdefault(plan.bone, []).append((number - 1, step))
+                else:
+                    axis = _axis_name(plan.axis_face)
+                    column = {"x": 0, "y": 1, "z": 2}[axis]
+                    per_axis = self.rotations.setdefault(plan.bone, {})
+                    vec = Vector((plan.to_bone @ eye[column]).tolist())
+                    per_axis.setdefault(axis, (vec, []))[1].append((number - 1, plan))
+        self.key_names = sorted({n for _, p in self.chains for n in p.names})
+        self.bones = sorted(set(self.rotations) | set(self.locations))
+        self._saved = self._snapshot(mesh, armature)
+
+    # -- the rig, resolved by name ---------------------------------------------------------------
+    def objects(self):
+        mesh = bpy.data.objects.get(self.mesh_name)
+        armature = bpy.data.objects.get(self.armature_name) if self.armature_name else None
+        if mesh is None or (self.armature_name and armature is None):
+            raise RigError(f"the head {self.mesh_name!r} (or its armature) is no longer in the file")
+        return mesh, armature
+
+    def _snapshot(self, mesh, armature) -> dict:
+        key = mesh.data.shape_keys
+        keys = {n: key.key_blocks[n].value for n in self.key_names} if key is not None else {}
+        bones = {}
+        for name in self.bones:
+            pb = armature.pose.bones[name]
+            bones[name] = (pb.rotation_mode, tuple(pb.rotation_quaternion), tuple(pb.location))
+        return {"keys": keys, "bones": bones}
+
+    # -- one frame ---------------------------------------------------------------------------------
+    def channels(self, values):
+        """Shape-key weights, bone quaternions (w, x, y, z) and bone locations for one frame of 68
+        FAP values, by the baker's rules (yaw, then pitch, then roll; see :mod:`.quat`)."""
+        v = np.asarray(values, float).tolist()
+        keys: dict[str, float] = {}
+        for col, plan in self.chains:
+            for name, w in zip(plan.names, chain_weights(v[col], plan), strict=True):
+                keys[name] = keys.get(name, 0.0) + w
+        rotations = {}
+        for bone, per_axis in self.rotations.items():
+            q = Quaternion()
+            for axis in quat.ORDER:
+                if axis not in per_axis:
+                    continue
+                vec, terms = per_axis[axis]
+                angle = 0.0
+                for col, plan in terms:
+                    if plan.jaw is None:
+                        angle += v[col] * plan.unit
+                    else:
+                        angle += float(calibrate.angle_for(np.array([v[col] * plan.unit]), plan.jaw)[0][0])
+                q = q @ Quaternion(vec, angle)
+            rotations[bone] = q
+        locations = {}
+        for bone, terms in self.locations.items():
+            loc = Vector((0.0, 0.0, 0.0))
+            for col, step in terms:
+                loc += step * v[col]
+            locations[bone] = loc
+        return keys, rotations, locations
+
+    def apply(self, values) -> None:
+        """Set the rig's shape keys and bones to one frame of FAP values (main thread only)."""
+        mesh, armature = self.objects()
+        keys, rotations, locations = self.channels(values)
+        if keys:
+            blocks = mesh.data.shape_keys.key_blocks
+            for name, w in keys.items():
+                blocks[name].value = w
+        for bone, q in rotations.items():
+            pb = armature.pose.bones[bone]
+            if pb.rotation_mode != "QUATERNION":
+                pb.rotation_mode = "QUATERNION"
+            pb.rotation_quaternion = q
+        for bone, loc in locations.items():
+            armature.pose.bones[bone].location = loc
+
+    def restore(self) -> None:
+        """Put back the values the rig had before the first frame was applied."""
+        mesh, armature = self.objects()
+        key = mesh.data.shape_keys
+        for name, value in self._saved["keys"].items():
+            key.key_blocks[name].value = value
+        for name, (mode, q, loc) in self._saved["bones"].items():
+            pb = armature.pose.bones[name]
+            pb.rotation_quaternion = q
+            pb.location = loc
+            pb.rotation_mode = mode
+
+
+class FaceFollower:
+    """A "Following Faces" session driving a rig: the per-tick logic of the operator.
+
+    ``source`` is a camera index or a video file path. Nothing is opened before :meth:`start`;
+    :meth:`step` applies the session's newest frame, :meth:`stop` ends it and (with ``record``)
+    bakes what was recorded.
+    """
+
+    def __init__(self, mesh, armature, source, *, fps: float = 25.0, mirrored: bool = False,
+                 head: bool = False, record: bool = False, seed: int = 0):
+        from ..engine.interactive.session import FollowFaces
+
+        self.rig = LiveRig(mesh, armature, EYE_FAPS + (HEAD_FAPS if head else ()))
+        if not set(self.rig.faps) & set(EYEBALLS):
+            raise RigError(f"rig {mesh.name!r} has no eye bones or eyeball shape keys "
+                           f"(FAPs {EYEBALLS[0]}-{EYEBALLS[-1]}) to follow a face with")
+        self.warnings = []
+        if head and not set(self.rig.faps) & set(HEAD_FAPS):
+            self.warnings.append(f"rig {mesh.name!r} has no head bone (FAPs 48-50): only the eyes follow")
+        self.record = record
+        self.session = FollowFaces(source, fps, mirrored=mirrored, head=head, seed=seed, record=record)
+        self.applied = -1                  # index of the last frame applied
+
+    def start(self) -> FaceFollower:
+        """Open the camera or video and start tracking; FDLInputError when it cannot be opened."""
+        self.session.start()
+        return self
+
+    @property
+    def finished(self) -> bool:
+        """A video file has played to its end (a camera never finishes)."""
+        return self.session.finished
+
+    def step(self):
+        """Render what is due and apply the newest frame to the rig; returns that frame (or None)."""
+        frame = self.session.tick()
+        if frame is not None and frame.index != self.applied:
+            self.rig.apply(frame.values)
+            self.applied = frame.index
+        return frame
+
+    def stop(self, scene=None, start_frame: int = 1) -> bake.BakeReport | None:
+        """End the session. With ``record``, bake the recording (the FAPs applied live only) and
+        return the bake report; otherwise put the rig back as it was and return None."""
+        stream = self.session.stop()
+        if not self.record or stream.n_frames == 0:
+            self.rig.restore()
+            return None
+        mesh, armature = self.rig.objects()
+        return bake.bake(self.applied_only(stream), mesh, armature, scene=scene, start_frame=start_frame)
+
+    def applied_only(self, stream: FapStream) -> FapStream:
+        """The recording restricted to the FAPs played on the rig (no idle head unless asked)."""
+        keep = np.zeros(stream.values.shape[1], bool)
+        keep[[n - 1 for n in self.rig.faps]] = True
+        return FapStream(np.where(keep, stream.values, 0.0), stream.mask & keep, stream.fps, "follow faces")
