@@ -50,8 +50,18 @@ TRIM = 0.02                # a word is where its amplitude exceeds this share of
 NOISE_DBFS = -55.0         # white noise floor under the whole utterance
 
 
+_WORD_CACHE: dict[tuple[str, str, int], np.ndarray] = {}
+
+
 def synth(word: str, voice: str, speed: int, tmp: Path) -> np.ndarray:
     """One word from espeak-ng, trimmed to where it is audible: 1/50 of its peak amplitude (-34 dB)."""
+    key = (word, voice, speed)
+    if key not in _WORD_CACHE:
+        _WORD_CACHE[key] = _synth(word, voice, speed, tmp)
+    return _WORD_CACHE[key]
+
+
+def _synth(word: str, voice: str, speed: int, tmp: Path) -> np.ndarray:
     out = tmp / "word.wav"
     subprocess.run(["espeak-ng", "-v", voice, "-s", str(speed), "-w", str(out), word], check=True)
     with wave.open(str(out)) as w:
@@ -61,8 +71,8 @@ def synth(word: str, voice: str, speed: int, tmp: Path) -> np.ndarray:
     return x[loud[0]:loud[-1] + 1]
 
 
-def utterance(rng: random.Random, voice: str, speed: int, tmp: Path, n_words: int):
-    """(samples, [(word, start, end)]) with known boundaries."""
+def utterance(rng: random.Random, voice: str, speed: int, tmp: Path, n_words: int, noise: bool = True):
+    """(samples, [(word, start, end)]) with known boundaries: 0.3 s of silence on both ends."""
     words = [rng.choice(WORDS) for _ in range(n_words)]
     pieces, truth, t = [np.zeros(int(0.3 * RATE))], [], 0.3
     for k, word in enumerate(words):
@@ -74,8 +84,29 @@ def utterance(rng: random.Random, voice: str, speed: int, tmp: Path, n_words: in
         pieces.append(np.zeros(int(round(gap * RATE))))
         t += int(round(gap * RATE)) / RATE
     samples = np.concatenate(pieces)
-    samples += np.random.default_rng(rng.randrange(1 << 30)).normal(0, 10 ** (NOISE_DBFS / 20), len(samples))
+    if noise:
+        samples += np.random.default_rng(rng.randrange(1 << 30)).normal(0, 10 ** (NOISE_DBFS / 20), len(samples))
     return samples, truth
+
+
+def long_recording(rng: random.Random, seconds: float, tmp: Path):
+    """(samples, [(word, start, end)], transcript) of about ``seconds`` of speech: sentences of 6-12
+    words built like :func:`utterance` (each with a voice and speed of its own), joined by pauses of
+    0.35-1.1 s. The transcript has capitals and full stops, as a user's would."""
+    pieces, truth, sentences, t = [], [], [], 0.0
+    while t < seconds:
+        voice, speed = rng.choice(VOICES), rng.choice(SPEEDS)
+        samples, words = utterance(rng, voice, speed, tmp, rng.randint(6, 12), noise=False)
+        cut = int(round((0.3 - rng.uniform(0.0, 0.25)) * RATE))       # lead-in silence 0.05-0.3 s
+        samples = samples[cut:]
+        truth += [(w, t + s - cut / RATE, t + e - cut / RATE) for w, s, e in words]
+        sentences.append(" ".join(w for w, _, _ in words).capitalize() + ".")
+        pause = int(round(rng.uniform(0.0, 0.5) * RATE))
+        pieces += [samples, np.zeros(pause)]
+        t += (len(samples) + pause) / RATE
+    out = np.concatenate(pieces)
+    out += np.random.default_rng(rng.randrange(1 << 30)).normal(0, 10 ** (NOISE_DBFS / 20), len(out))
+    return out, truth, " ".join(sentences)
 
 
 def write_wav(path: Path, samples: np.ndarray) -> None:

@@ -18,8 +18,10 @@ from math import gcd
 from pathlib import Path
 
 import numpy as np
+from numpy.lib.stride_tricks import as_strided
 
 from ..errors import AudioError
+from .chunking import frame_energy
 
 #: The rate PocketSphinx's US-English acoustic model expects.
 ALIGN_RATE = 16000
@@ -29,7 +31,7 @@ SILENCE_DBFS = -60.0
 
 _PCM, _FLOAT, _EXTENSIBLE = 1, 3, 0xFFFE
 _ENCODINGS = {2: "Microsoft ADPCM", 6: "A-law", 7: "mu-law", 0x11: "IMA ADPCM", 0x55: "MP3"}
-_BLOCK = 1 << 16          # output samples per resampling block
+_BLOCK = 1 << 15          # output samples per resampling block
 _ZEROS = 12               # sinc zero crossings on each side of the resampling kernel
 
 
@@ -190,17 +192,21 @@ def _resampled(source: _Source, rate_in: int, rate_out: int) -> np.ndarray:
     taps, half = _kernel(up, down)
     n_out = int(n_in * up // down)
     out = np.empty(n_out, dtype=np.float32)
-    offsets = np.arange(-half + 1, half + 1)
-    for a in range(0, n_out, _BLOCK):
-        n = np.arange(a, min(a + _BLOCK, n_out), dtype=np.int64)
-        base = (n * down) // up
-        phase = (n * down) % up
-        if up > len(taps):
-            phase = phase * len(taps) // up
-        first = int(base[0]) - half + 1
-        x = source.read(first, int(base[-1]) + half + 1).astype(np.float32)
-        idx = (base - first)[:, None] + offsets[None, :]
-        out[a:a + len(n)] = np.einsum("ij,ij->i", x[idx], taps[phase])
+    # Outputs n and n + up share a phase and their inputs lie ``down`` apart, so each residue of n
+    # modulo ``up`` is one strided view of the input times one row of taps.
+    block = up * max(1, (_BLOCK << 5) // up)        # about a million outputs
+    for a in range(0, n_out, block):
+        m = min(block, n_out - a)
+        first = (a * down) // up - half + 1
+        x = source.read(first, ((a + m - 1) * down) // up + half + 1 + down).astype(np.float32)
+        for r in range(min(up, m)):
+            n = a + r
+            phase = (n * down) % up
+            row = taps[phase * len(taps) // up if up > len(taps) else phase]
+            count = (m - r + up - 1) // up
+            start = (n * down) // up - half + 1 - first
+            view = as_strided(x[start:], shape=(count, 2 * half), strides=(down * x.itemsize, x.itemsize))
+            out[n:a + m:up] = np.einsum("ij,j->i", view, row)    # (no BLAS: its threads spin)
     return out
 
 
@@ -221,11 +227,10 @@ def read_wav(path: str | os.PathLike, rate: int = ALIGN_RATE) -> Audio:
 def peak_level(samples: np.ndarray, rate: int, window: float = 0.02) -> float:
     """Level of the loudest ``window``-long stretch, in dB full scale."""
     n = max(1, int(rate * window))
-    usable = len(samples) // n * n
-    if usable == 0:
+    if len(samples) < n:
         rms = float(np.sqrt(np.mean(np.square(samples, dtype=np.float64))))
     else:
-        rms = float(np.sqrt(np.square(samples[:usable].reshape(-1, n), dtype=np.float64).mean(axis=1)).max())
+        rms = float(np.sqrt(frame_energy(samples, n).max()))
     return 20.0 * np.log10(max(rms, 1e-12))
 
 

@@ -1,22 +1,27 @@
 """Where a recording pauses: an energy voice-activity detector and the cuts for long recordings.
 
 PocketSphinx's phone alignment keeps a back-pointer per state and frame, so its memory grows with
-(words x frames); a ten-minute file is therefore aligned in chunks of at most ``MAX_CHUNK``
-seconds that end in the middle of pauses, where no word is split. The detector works on 10 ms frames
-with thresholds relative to the recording's own noise floor and peak level, so it copes with
-digital silence (synthetic speech) and with a noisy room alike.
+(words x frames); a ten-minute file is therefore aligned in blocks of at most ``MAX_CHUNK``
+seconds that end in the middle of pauses, where no word is split (see :mod:`.longform`). The
+detector works on 10 ms frames with thresholds relative to the recording's own noise floor and peak
+level, so it copes with digital silence (synthetic speech) and with a noisy room alike.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 FRAME = 0.01               # seconds per analysis frame (PocketSphinx's frame rate too)
 MIN_PAUSE = 0.15           # shorter quiet stretches are closures inside speech, not pauses
 MAX_CHUNK = 20.0           # longest stretch aligned in one PocketSphinx pass
-MIN_CHUNK = 6.0
+MIN_CHUNK = 6.0            # chunks cut inside speech are at least this long
+#: A block ends in the longest pause between these many seconds after its start where there is one.
+BLOCK = (2.0, 6.0)
+SHORTEST_BLOCK = 0.5
+_BLOCK_SAMPLES = 1 << 20   # samples squared at a time (no float64 copy of a whole recording)
 
 
 @dataclass(frozen=True)
@@ -35,6 +40,30 @@ class Activity:
         a, b = int(round(start / FRAME)), int(round(end / FRAME))
         return float(self.speech[max(a, 0):max(b, 0)].sum()) * FRAME
 
+    @cached_property
+    def pause_middles(self) -> tuple[np.ndarray, np.ndarray]:
+        """Middles and lengths (seconds) of the pauses of at least MIN_PAUSE, in time order."""
+        found = pauses(self)
+        return (np.array([(a + b) / 2 for a, b in found]), np.array([b - a for a, b in found]))
+
+    def longest_quiet(self, start: float, end: float) -> float:
+        """Seconds of the longest non-speech stretch between two times."""
+        a, b = max(int(round(start / FRAME)), 0), max(int(round(end / FRAME)), 0)
+        runs = _runs(self.speech[a:b], False)
+        return max((e - s for s, e in runs), default=0) * FRAME
+
+
+def frame_energy(samples: np.ndarray, n: int) -> np.ndarray:
+    """Mean square of each run of ``n`` samples (the tail that does not fill one is dropped),
+    computed block by block in float64."""
+    frames = len(samples) // n
+    out = np.empty(frames)
+    step = max(1, _BLOCK_SAMPLES // n)
+    for f in range(0, frames, step):
+        g = min(f + step, frames)
+        out[f:g] = np.square(samples[f * n:g * n].reshape(g - f, n), dtype=np.float64).mean(axis=1)
+    return out
+
 
 def activity(samples: np.ndarray, rate: int) -> Activity:
     """Frame levels and a speech mask (threshold between the noise floor and the peak level)."""
@@ -42,7 +71,7 @@ def activity(samples: np.ndarray, rate: int) -> Activity:
     frames = len(samples) // n
     if frames == 0:
         return Activity(np.full(1, -120.0), np.zeros(1, dtype=bool))
-    energy = np.square(samples[:frames * n].reshape(frames, n), dtype=np.float64).mean(axis=1)
+    energy = frame_energy(samples, n)
     level = 10.0 * np.log10(np.maximum(energy, 1e-12))
     floor = max(float(np.percentile(level, 5)), -90.0)
     peak = float(np.percentile(level, 98))
@@ -86,3 +115,31 @@ def next_cut(act: Activity, start: float, duration: float, longest: float = MAX_
         return round(max(inside)[1], 2)
     a, b = int(lo / FRAME), min(int(hi / FRAME), len(act.level))
     return round((a + int(np.argmin(act.level[a:b]))) * FRAME, 2) if b > a else hi
+
+
+def next_block(act: Activity, start: float, duration: float, longest: float = MAX_CHUNK,
+               shortest: float = BLOCK[0], target: float = BLOCK[1]) -> tuple[float, bool]:
+    """Where the block beginning at ``start`` ends, and whether that is in a pause: the recording's
+    end if it is within ``target`` seconds, else the middle of the longest pause giving a block of
+    ``shortest`` .. ``target`` seconds, else of ``target`` .. ``longest``, else of ``SHORTEST_BLOCK``
+    .. ``shortest`` seconds, else (unbroken speech) the quietest moment of the first window."""
+    target = min(target, longest)
+    shortest = min(shortest, target / 2)
+    if duration - start <= target:
+        return duration, True
+    middles, lengths = act.pause_middles
+    for lo, hi in ((start + shortest, start + target), (start + target, start + longest),
+                   (start + SHORTEST_BLOCK, start + shortest)):
+        i, j = np.searchsorted(middles, lo, "left"), np.searchsorted(middles, hi, "right")
+        if j > i:
+            return round(float(middles[i + int(np.argmax(lengths[i:j]))]), 2), True
+    return next_cut(act, start, duration, longest, shortest), False
+
+
+def audible(act: Activity, start: float, end: float, lead: float) -> tuple[float, float] | None:
+    """[start, end] narrowed to its speech plus ``lead`` seconds either side (None: no speech)."""
+    a, b = max(int(round(start / FRAME)), 0), max(int(round(end / FRAME)), 0)
+    speech = np.flatnonzero(act.speech[a:b])
+    if not len(speech):
+        return None
+    return max(start, (a + speech[0]) * FRAME - lead), min(end, (a + speech[-1] + 1) * FRAME + lead)

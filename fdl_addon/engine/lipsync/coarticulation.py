@@ -17,20 +17,21 @@ strengths below are our judgement (time in seconds):
   where they can spare it (as Rhubarb Lip Sync does), and where they cannot it loses dominance
   in proportion (p b m / f v are exempt: they are constrained instead).
 
-Dominance blending alone lets a short /b/ between open vowels stay ajar (a known weakness), so
-closure and contact are imposed afterwards: on the frames of each p b m (or the frame nearest its
-centre) the lip channels take the "pbm" target exactly -- lips shut -- and for f v the "fv"
-target, lower lip on the upper teeth; the correction fades over 50 ms either side.
+Dominance below 1e-4 is ignored, so each segment reaches a bounded span of frames; the blend is
+evaluated for all (segment, frame) pairs in those spans at once and summed per frame and viseme.
+Closure and contact are then imposed (see :mod:`.constraints`), and the Track pins the lips at
+every p/b/m (and the lower lip at every f/v) against whatever an expression does to the mouth.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..faps import MOUTH, NUM_FAPS, columns
+from ..faps import MOUTH, columns
 from ..storyboard import VisemeEntry
 from ..track import Track
-from ..visemes import viseme_table
+from ..visemes import VISEME_NAMES, viseme_table
+from .constraints import closure_override, constrain
 from .phonemes import BILABIAL, LABIODENTAL, Segment
 
 JAW, LIPS, SHAPE, TONGUE = range(4)
@@ -61,120 +62,133 @@ PARAMS = {
 MIN_SHAPE = 0.07                 # seconds: shorter segments lose dominance in proportion
 HOLD_PAUSE = 0.10                # pauses shorter than this hold the mouth
 REST_PAUSE = 0.35                # pauses this long dominate fully (mouth at rest)
-CONSTRAINT_FADE = 0.05           # seconds over which a closure/contact correction fades
 SPEECH_PAUSE = 0.30              # speech weight stays 1 through pauses shorter than this
 SPEECH_RAMP = 0.15               # and eases to 0 over this long in longer ones
 _CUTOFF = 1e-4                   # dominance below this is ignored
-_CONSTRAINED = {BILABIAL: (JAW, LIPS), LABIODENTAL: (JAW, LIPS)}
+_N_VISEMES = len(VISEME_NAMES)
+_ALPHA = np.array([PARAMS[v][0] for v in range(_N_VISEMES)])          # (visemes, channels)
+_THETA = np.array([PARAMS[v][1] for v in range(_N_VISEMES)])
+_SHAPE_BEFORE = np.array([PARAMS[v][2] for v in range(_N_VISEMES)])
+_CONSTRAINED = np.isin(np.arange(_N_VISEMES), (BILABIAL, LABIODENTAL))
 
 
-def _strength(seg: Segment) -> float:
-    """Dominance scale of a segment: pauses by length, short phones by the anti-flicker rule."""
-    if seg.viseme == 0:
-        return float(np.clip((seg.duration - HOLD_PAUSE) / (REST_PAUSE - HOLD_PAUSE), 0.02, 1.0))
-    scale = seg.strength
-    if seg.viseme not in _CONSTRAINED and seg.duration < MIN_SHAPE:
-        scale *= max(0.25, seg.duration / MIN_SHAPE)
-    return scale
+def _arrays(segments: list[Segment]):
+    """Start, end, viseme and strength of the segments as arrays."""
+    starts = np.array([s.start for s in segments], dtype=np.float64)
+    ends = np.array([s.end for s in segments], dtype=np.float64)
+    visemes = np.array([s.viseme for s in segments], dtype=np.int64)
+    strengths = np.array([s.strength for s in segments], dtype=np.float64)
+    return starts, ends, visemes, strengths
+
+
+def _strengths(durations: np.ndarray, visemes: np.ndarray, strengths: np.ndarray) -> np.ndarray:
+    """Dominance scale per segment: pauses by length, short phones by the anti-flicker rule."""
+    pause = np.clip((durations - HOLD_PAUSE) / (REST_PAUSE - HOLD_PAUSE), 0.02, 1.0)
+    short = ~_CONSTRAINED[visemes] & (durations < MIN_SHAPE)
+    speech = strengths * np.where(short, np.maximum(0.25, durations / MIN_SHAPE), 1.0)
+    return np.where(visemes == 0, pause, speech)
+
+
+def _widened(starts: np.ndarray, ends: np.ndarray, visemes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Segment bounds with every segment shorter than MIN_SHAPE widened to it where its neighbours
+    can spare the time (each neighbour keeps MIN_SHAPE); p b m / f v and pauses are not widened.
+
+    Only the short segments are visited, in order; a neighbour never drops below MIN_SHAPE, so the
+    short ones are known before any is widened."""
+    s, e = starts.tolist(), ends.tolist()
+    count = len(s)
+    short = np.flatnonzero((visemes != 0) & ~_CONSTRAINED[visemes] & (ends - starts < MIN_SHAPE))
+    for i in short.tolist():
+        need = MIN_SHAPE - (e[i] - s[i])
+        spare_left = max(0.0, e[i - 1] - s[i - 1] - MIN_SHAPE) if i > 0 else 0.0
+        spare_right = max(0.0, e[i + 1] - s[i + 1] - MIN_SHAPE) if i + 1 < count else 0.0
+        left = min(need / 2, spare_left)
+        right = min(need - left, spare_right)
+        left = min(need - right, spare_left)
+        if left > 0:
+            s[i] -= left
+            e[i - 1] = s[i]
+        if right > 0:
+            e[i] += right
+            s[i + 1] = e[i]
+    return np.array(s), np.array(e)
 
 
 def held_long_enough(segments: list[Segment]) -> list[Segment]:
-    """Segments shorter than MIN_SHAPE widened to it where their neighbours can spare the time
-    (each neighbour keeps MIN_SHAPE; a pause may give all but MIN_SHAPE too); p b m / f v and
-    pauses are not widened. This is the anti-flicker rule: no shape is shown for a single frame."""
-    segs = list(segments)
-    for i, seg in enumerate(segs):
-        if seg.viseme == 0 or seg.viseme in _CONSTRAINED or seg.duration >= MIN_SHAPE:
-            continue
-        need = MIN_SHAPE - seg.duration
-        spare = [max(0.0, segs[j].duration - MIN_SHAPE) if 0 <= j < len(segs) else 0.0
-                 for j in (i - 1, i + 1)]
-        left = min(need / 2, spare[0])
-        right = min(need - left, spare[1])
-        left = min(need - right, spare[0])
-        start, end = seg.start - left, seg.end + right
-        if left > 0:
-            p = segs[i - 1]
-            segs[i - 1] = Segment(p.start, start, p.viseme, p.phoneme, p.strength)
-        if right > 0:
-            q = segs[i + 1]
-            segs[i + 1] = Segment(end, q.end, q.viseme, q.phoneme, q.strength)
-        segs[i] = Segment(start, end, seg.viseme, seg.phoneme, seg.strength)
-    return segs
+    """Segments shorter than MIN_SHAPE widened to it where their neighbours can spare the time (a
+    pause may give all but MIN_SHAPE too). This is the anti-flicker rule: no shape is shown for a
+    single frame."""
+    if not segments:
+        return []
+    starts, ends, visemes, _ = _arrays(segments)
+    s, e = _widened(starts, ends, visemes)
+    return [Segment(float(a), float(b), seg.viseme, seg.phoneme, seg.strength)
+            for a, b, seg in zip(s, e, segments, strict=True)]
+
+
+def _spans(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(segment, frame) pairs for frames lo[k] .. hi[k] - 1 of every segment k."""
+    count = np.maximum(hi - lo, 0)
+    seg = np.repeat(np.arange(len(lo)), count)
+    frame = lo[seg] + np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+    return seg, frame
+
+
+def _dominance_blend(starts, ends, visemes, strengths, times: np.ndarray, table: np.ndarray) -> np.ndarray:
+    """(len(times), 68): each channel's dominance-weighted mean of the viseme targets."""
+    n = len(times)
+    values = np.zeros((n, table.shape[1]))
+    centre = 0.5 * (starts + ends)
+    scale = _strengths(ends - starts, visemes, strengths)
+    after = _THETA[visemes]
+    for c, cols in CHANNEL_COLUMNS.items():
+        alpha = _ALPHA[visemes, c] * scale
+        before = _SHAPE_BEFORE[visemes] if c == SHAPE else after
+        reach = np.log(np.maximum(alpha, _CUTOFF) / _CUTOFF)        # 0 for negligible segments
+        lo = np.searchsorted(times, centre - reach / before)
+        hi = np.searchsorted(times, centre + reach / after)
+        seg, frame = _spans(lo, hi)
+        tau = centre[seg] - times[frame]
+        dom = alpha[seg] * np.exp(-np.where(tau >= 0, before[seg], after[seg]) * np.abs(tau))
+        # dominance summed per frame and viseme: the weighted mean is then one matrix product
+        per_viseme = np.bincount(frame * _N_VISEMES + visemes[seg], dom, minlength=n * _N_VISEMES)
+        per_viseme = per_viseme.reshape(n, _N_VISEMES)
+        den = 1e-9 + per_viseme.sum(axis=1)                           # (a faint pull towards rest)
+        values[:, cols] = (per_viseme @ table[:, cols]) / den[:, None]
+    return values
 
 
 def blend(segments: list[Segment], times: np.ndarray, table: np.ndarray) -> np.ndarray:
     """(len(times), 68) mouth FAP values: dominance blending, then closure/contact constraints."""
     n = len(times)
-    values = np.zeros((n, NUM_FAPS))
     if not segments or n == 0:
-        return values
-    constrained = segments
-    segments = held_long_enough(segments)
-    num = {c: np.zeros((n, len(cols))) for c, cols in CHANNEL_COLUMNS.items()}
-    den = {c: np.full(n, 1e-9) for c in CHANNEL_COLUMNS}      # a faint pull towards rest
-    for seg in segments:
-        alphas, theta, shape_before = PARAMS[seg.viseme]
-        scale = _strength(seg)
-        target = table[seg.viseme]
-        for c, cols in CHANNEL_COLUMNS.items():
-            alpha = alphas[c] * scale
-            before = shape_before if c == SHAPE else theta
-            reach_before = np.log(alpha / _CUTOFF) / before if alpha > _CUTOFF else 0.0
-            reach_after = np.log(alpha / _CUTOFF) / theta if alpha > _CUTOFF else 0.0
-            lo = np.searchsorted(times, seg.centre - reach_before)
-            hi = np.searchsorted(times, seg.centre + reach_after)
-            if hi <= lo:
-                continue
-            tau = seg.centre - times[lo:hi]
-            dom = alpha * np.exp(-np.where(tau >= 0, before, theta) * np.abs(tau))
-            num[c][lo:hi] += dom[:, None] * target[cols][None, :]
-            den[c][lo:hi] += dom
-    for c, cols in CHANNEL_COLUMNS.items():
-        values[:, cols] = num[c] / den[c][:, None]
-    _constrain(values, constrained, times, table)
+        return np.zeros((n, table.shape[1]))
+    starts, ends, visemes, strengths = _arrays(segments)
+    wide_starts, wide_ends = _widened(starts, ends, visemes)
+    values = _dominance_blend(wide_starts, wide_ends, visemes, strengths, times, table)
+    constrain(values, starts, ends, visemes, times, table)      # on the segments as aligned
     return values
-
-
-def _core_frames(seg: Segment, times: np.ndarray) -> np.ndarray:
-    """Indices of the frames inside a segment, or the one nearest its centre if none is."""
-    inside = np.flatnonzero((times >= seg.start) & (times < seg.end))
-    return inside if len(inside) else np.array([int(np.argmin(np.abs(times - seg.centre)))])
-
-
-def _constrain(values: np.ndarray, segments: list[Segment], times: np.ndarray, table: np.ndarray) -> None:
-    """Impose lip closure (p b m) and lip-teeth contact (f v) on their frames, fading out around."""
-    for seg in segments:
-        if seg.viseme not in _CONSTRAINED:
-            continue
-        core = _core_frames(seg, times)
-        t0, t1 = times[core[0]], times[core[-1]]
-        dist = np.maximum(t0 - times, 0.0) + np.maximum(times - t1, 0.0)
-        weight = np.where(dist < CONSTRAINT_FADE, 0.5 + 0.5 * np.cos(np.pi * dist / CONSTRAINT_FADE), 0.0)
-        weight[core] = 1.0
-        for c in _CONSTRAINED[seg.viseme]:
-            cols = CHANNEL_COLUMNS[c]
-            target = table[seg.viseme][cols]
-            values[:, cols] += weight[:, None] * (target[None, :] - values[:, cols])
 
 
 def speech_activity(segments: list[Segment], times: np.ndarray) -> np.ndarray:
     """Speech weight per frame: 1 while speaking and through short pauses, easing to 0 in long ones."""
-    spans = [(s.start, s.end) for s in segments if s.viseme != 0]
-    weight = np.zeros(len(times))
-    if not spans:
-        return weight
-    merged: list[list[float]] = []
-    for a, b in spans:
-        if merged and a - merged[-1][1] < SPEECH_PAUSE:
-            merged[-1][1] = max(merged[-1][1], b)
-        else:
-            merged.append([a, b])
-    for a, b in merged:
-        dist = np.maximum(a - times, 0.0) + np.maximum(times - b, 0.0)
-        x = np.clip(1.0 - dist / SPEECH_RAMP, 0.0, 1.0)
-        weight = np.maximum(weight, x * x * (3.0 - 2.0 * x))
-    return weight
+    spans = np.array([(s.start, s.end) for s in segments if s.viseme != 0], dtype=np.float64).reshape(-1, 2)
+    if not len(spans) or not len(times):
+        return np.zeros(len(times))
+    a, b = spans[:, 0], spans[:, 1]
+    reached = np.maximum.accumulate(b)
+    first = np.concatenate([[True], a[1:] - reached[:-1] >= SPEECH_PAUSE])   # starts a new span
+    lo = a[first]
+    hi = np.maximum.reduceat(b, np.flatnonzero(first))
+    # distance to the nearest span: the last one starting at or before t, or the next one
+    j = np.searchsorted(lo, times, "right") - 1
+    dist = np.full(len(times), np.inf)
+    has = j >= 0
+    dist[has] = np.maximum(times[has] - hi[j[has]], 0.0)
+    nxt = j + 1 < len(lo)
+    dist[nxt] = np.minimum(dist[nxt], lo[j[nxt] + 1] - times[nxt])
+    x = np.clip(1.0 - dist / SPEECH_RAMP, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
 
 
 def frame_times(n_frames: int, fps: float) -> np.ndarray:
@@ -182,13 +196,22 @@ def frame_times(n_frames: int, fps: float) -> np.ndarray:
     return (np.arange(n_frames) + 0.5) / float(fps)
 
 
+def lip_override(segments: list[Segment], times: np.ndarray) -> np.ndarray:
+    """The Track override pinning the lips at every p/b/m and the lower lip at every f/v."""
+    starts, ends, visemes, _ = _arrays(segments)
+    return closure_override(starts, ends, visemes, times)
+
+
 def mouth_track(segments: list[Segment], n_frames: int, fps: float, table: np.ndarray) -> Track:
-    """A Track driving the mouth FAPs from viseme segments, weighted by speech activity."""
+    """A Track driving the mouth FAPs from viseme segments, weighted by speech activity, with the
+    lips pinned at closures."""
     times = frame_times(n_frames, fps)
     track = Track.empty(n_frames)
     values = blend(segments, times, table)
     track.values[:, MOUTH_COLUMNS] = values[:, MOUTH_COLUMNS]
     track.weight[:, MOUTH_COLUMNS] = speech_activity(segments, times)[:, None]
+    if segments:
+        track.override = lip_override(segments, times)
     return track
 
 

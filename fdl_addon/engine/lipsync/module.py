@@ -3,7 +3,9 @@
 The paper's Lip Synchronisation Module (its section 3.1) with PocketSphinx in place of the CSLU
 Toolkit: align once (cached per instance), map phonemes to visemes, then either blend with
 coarticulation (default) or reproduce the paper's linear interpolation between viseme keys by going
-through the same viseme script a user could save and edit.
+through the same viseme script a user could save and edit. Either way the Track's ``override`` pins
+the lips at every p/b/m (and the lower lip at every f/v), so an expression's open mouth cannot keep
+them apart after synchronisation.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from ..storyboard import VisemeEntry
 from ..track import Track
 from ..visemes import VisemeModule, viseme_table
 from .align import align_files
-from .coarticulation import mouth_track
+from .coarticulation import entry_segments, frame_times, lip_override, mouth_track
 from .phonemes import Segment, viseme_segments
 from .script import n_frames_for, viseme_entries
 from .timeline import Alignment
@@ -61,5 +63,8 @@ class LipSyncModule:
     def render(self, n_frames: int, fps: float, seed: int = 0) -> Track:
         if self.blending == "linear":
             own = self.n_frames(fps)
-            return VisemeModule(self.viseme_script(fps), self.table).render(own, fps, seed).fitted(n_frames)
+            script = self.viseme_script(fps)
+            track = VisemeModule(script, self.table).render(own, fps, seed)
+            track.override = lip_override(entry_segments(script, fps), frame_times(own, fps))
+            return track.fitted(n_frames)
         return mouth_track(self.segments, n_frames, fps, self.table)

@@ -17,20 +17,28 @@ from .timeline import SIL, Phone
 
 HOP = 0.002                  # seconds between envelope points
 WINDOW = 0.006               # RMS window
-RISE_DB = 10.0               # quiet = below the noise floor + this
-MIN_GAP = 0.05               # shortest quiet stretch taken for a pause
+RISE_DB = 10.0              # quiet = below the noise floor + this
+MIN_GAP = 0.03               # shortest quiet stretch taken for a pause
+SHORT_GAP = 0.02             # ... where PocketSphinx found a pause there too
 MIN_PHONE = 0.02             # shortest phone left after a move
 
 
 def envelope(samples: np.ndarray, rate: int) -> np.ndarray:
-    """RMS level in dB every HOP seconds (point k covers k*HOP .. k*HOP + WINDOW)."""
+    """RMS level in dB every HOP seconds (point k covers k*HOP .. k*HOP + WINDOW), computed a block
+    of points at a time so that a long recording needs no float64 copy of itself."""
     hop, win = int(rate * HOP), int(rate * WINDOW)
     if len(samples) < win:
         return np.full(1, -120.0)
-    csum = np.concatenate([[0.0], np.cumsum(np.square(samples, dtype=np.float64))])
-    starts = np.arange(0, len(samples) - win + 1, hop)
-    energy = (csum[starts + win] - csum[starts]) / win
-    return 10.0 * np.log10(np.maximum(energy, 1e-12))
+    n_points = (len(samples) - win) // hop + 1
+    out = np.empty(n_points)
+    step = 1 << 16
+    for k0 in range(0, n_points, step):
+        k1 = min(k0 + step, n_points)
+        piece = samples[k0 * hop:(k1 - 1) * hop + win]
+        csum = np.concatenate([[0.0], np.cumsum(np.square(piece, dtype=np.float64))])
+        starts = np.arange(k1 - k0) * hop
+        out[k0:k1] = (csum[starts + win] - csum[starts]) / win
+    return 10.0 * np.log10(np.maximum(out, 1e-12))
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -86,7 +94,8 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         a, b = words[k], words[k + 1]
         lo, hi = index(a[-1].start + MIN_PHONE), index(b[0].end - MIN_PHONE)
         runs = [(e - s, s, e) for s, e in _runs(quiet[lo:hi])] if hi > lo else []
-        if runs and max(runs)[0] * HOP >= MIN_GAP:
+        shortest = SHORT_GAP if b[0].start - a[-1].end >= SHORT_GAP else MIN_GAP
+        if runs and max(runs)[0] * HOP >= shortest:
             _, s, e = max(runs)
             words[k] = _with_edges(a, end=time(lo + s))
             words[k + 1] = _with_edges(b, start=time(lo + e))
