@@ -9,15 +9,21 @@ lip-teeth contact) in the rendered mouth at 25 and 30 fps; the real-time factor 
 (WAV reading and resampling included; the one-off loading of the dictionary and acoustic model is
 reported separately).
 
-    .venv/bin/python bench/lipsync.py [--utterances 3] [--long]
+    .venv/bin/python bench/lipsync.py [--utterances 3] [--long | --long-only]
 
-``--long`` also aligns a 10-minute recording and reports its real-time factor and peak memory.
+``--long`` then aligns two 10-minute recordings, each in a fresh process: about 1000 words in
+sentences built like the utterances (several voices and speeds, pauses between sentences, so every
+boundary is known), and 1700 words of continuous espeak-ng speech with hardly a pause (no timing
+known: words placed and in order). For each it prints the real-time factor (wall clock and CPU),
+the peak resident memory of the process (and what loading the model alone takes), the words
+placed, the bilabial closure at 25 fps and, for the first, the word-boundary errors.
 Targets: median <= 15 ms, p90 <= 30 ms, closure 100 %, real-time factor <= 0.05.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import random
 import resource
 import subprocess
@@ -85,7 +91,8 @@ def utterance(rng: random.Random, voice: str, speed: int, tmp: Path, n_words: in
         t += int(round(gap * RATE)) / RATE
     samples = np.concatenate(pieces)
     if noise:
-        samples += np.random.default_rng(rng.randrange(1 << 30)).normal(0, 10 ** (NOISE_DBFS / 20), len(samples))
+        floor = 10 ** (NOISE_DBFS / 20)
+        samples += np.random.default_rng(rng.randrange(1 << 30)).normal(0, floor, len(samples))
     return samples, truth
 
 
@@ -187,32 +194,90 @@ def run(args) -> None:
         long_run(rng)
 
 
+def peak_rss_mb() -> float:
+    """Peak resident memory of this process so far, in MB (VmHWM; ``ru_maxrss`` would include
+    the parent's, as Linux keeps it across ``exec``)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def align_child(wav: str, txt: str, out: str) -> None:
+    """Run in a fresh process by ``--long``: align one recording, write words, timings and memory."""
+    from fdl_addon.engine.lipsync.decoder import BEAMS, decoder
+    from fdl_addon.engine.lipsync.pronounce import lexicon
+
+    lexicon(), decoder(BEAMS[0])                               # the one-off start-up, not timed
+    loaded = peak_rss_mb()
+    module = LipSyncModule(wav, txt)
+    wall, cpu = time.perf_counter(), time.process_time()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        alignment = module.alignment
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    peak = peak_rss_mb()
+    closed, total, _, _ = mouth_checks(module, 25, viseme_table()[2, 4])
+    Path(out).write_text(json.dumps({
+        "words": [(w, s, e) for _, w, s, e in alignment.words()], "duration": alignment.duration,
+        "wall": wall, "cpu": cpu, "rss_loaded": loaded, "rss_peak": peak, "closed": closed,
+        "bilabials": total, "warnings": [str(w.message) for w in caught]}))
+
+
+def long_report(name: str, wav: Path, txt: Path, truth=None) -> None:
+    """Align ``wav`` in a child process and print its figures (boundary errors if ``truth``)."""
+    out = wav.with_suffix(".json")
+    subprocess.run([sys.executable, __file__, "--align-child", str(wav), str(txt), str(out)], check=True)
+    r = json.loads(out.read_text())
+    spoken = txt.read_text().split()
+    found = [w for w, _, _ in r["words"]]
+    print(f"{name}: {r['duration'] / 60:.1f} min, {len(found)} of {len(spoken)} words placed, in order: "
+          f"{[w.strip('.,').lower() for w in found] == [w.strip('.,').lower() for w in spoken]}; "
+          f"real-time factor {r['wall'] / r['duration']:.4f} (CPU {r['cpu'] / r['duration']:.4f}, "
+          f"{r['wall']:.1f} s); peak memory {r['rss_peak']:.0f} MB (after loading the model "
+          f"{r['rss_loaded']:.0f} MB); bilabial closure {r['closed']}/{r['bilabials']}; "
+          f"warnings: {len(r['warnings'])}")
+    for message in r["warnings"]:
+        print(f"    warning: {message[:300]}")
+    if truth is not None:
+        errors = np.array([abs(a - b) * 1000 for (_, s, e), (_, ts, te) in zip(r["words"], truth, strict=True)
+                           for a, b in ((s, ts), (e, te))])
+        median, p90, p99 = np.percentile(errors, [50, 90, 99])
+        print(f"    word-boundary error: median {median:.1f} ms, p90 {p90:.1f} ms, p99 {p99:.0f} ms, "
+              f"max {errors.max():.0f} ms over {len(errors)} boundaries")
+
+
 def long_run(rng: random.Random) -> None:
-    """A 10-minute recording: real-time factor and peak memory."""
+    """Two 10-minute recordings, each aligned in a fresh process: sentences of words with known
+    timing (as above, joined by pauses), and continuous espeak-ng speech (no word timing known,
+    hardly a pause: the hard case for the silence model)."""
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)
+        samples, truth, text = long_recording(rng, 600.0, tmp)
+        write_wav(tmp / "sentences.wav", samples)
+        (tmp / "sentences.txt").write_text(text)
+        long_report("10-minute sentences, known timing", tmp / "sentences.wav", tmp / "sentences.txt", truth)
         text = " ".join(rng.choice(WORDS) + ("." if rng.random() < 0.12 else "") for _ in range(1700))
-        (tmp / "long.txt").write_text(text)
-        subprocess.run(["espeak-ng", "-v", "en-us", "-s", "165", "-w", str(tmp / "long.wav"), "-f",
-                        str(tmp / "long.txt")], check=True)
-        with wave.open(str(tmp / "long.wav")) as w:
-            duration = w.getnframes() / w.getframerate()
-        before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-        t = time.perf_counter()
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            alignment = align_files(tmp / "long.wav", tmp / "long.txt")
-        elapsed = time.perf_counter() - t
-        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-        print(f"long recording: {duration / 60:.1f} min, {len(alignment.words())} words aligned in "
-              f"{elapsed:.1f} s "
-              f"(real-time factor {elapsed / duration:.4f}), peak memory {peak:.0f} MB "
-              f"(before: {before:.0f} MB), warnings: {len(caught)}")
+        (tmp / "continuous.txt").write_text(text)
+        subprocess.run(["espeak-ng", "-v", "en-us", "-s", "165", "-w", str(tmp / "continuous.wav"), "-f",
+                        str(tmp / "continuous.txt")], check=True)
+        long_report("continuous espeak-ng speech", tmp / "continuous.wav", tmp / "continuous.txt")
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--utterances", type=int, default=3, help="utterances per voice and speed")
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--long", action="store_true", help="also align a 10-minute recording")
-    run(parser.parse_args())
+    parser.add_argument("--long", action="store_true", help="also align two 10-minute recordings")
+    parser.add_argument("--long-only", action="store_true", help="only the 10-minute recordings")
+    parser.add_argument("--align-child", nargs=3, metavar=("WAV", "TXT", "OUT"), help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.align_child:
+        align_child(*args.align_child)
+    elif args.long_only:
+        long_run(random.Random(args.seed))
+    else:
+        run(args)

@@ -53,6 +53,22 @@ def _spread(window: list[Token], start: float, end: float, act: Activity) -> lis
     return out
 
 
+def _make_room(placed, duration: float, room: float):
+    """Placed phones, with the end of the recording compressed if need be so that the last
+    ``room`` seconds (at most a quarter of it) are free, and where that free end starts."""
+    room = min(room, duration / 4)
+    tail = max((e for _, _, e, _ in placed), default=0.0)
+    if duration - tail >= room:
+        return placed, tail
+    span = min(duration, 4 * room)              # squeeze [duration - span, duration] into its first 3/4
+    origin, scale = duration - span, (span - room) / span
+
+    def warp(t: float) -> float:
+        return t if t <= origin else origin + (min(t, duration) - origin) * scale
+
+    return [(ph, warp(s), warp(e), k) for ph, s, e, k in placed], duration - room
+
+
 def align(audio: Audio, words: list[Word], text_path: str | os.PathLike | None = None,
           max_chunk: float = MAX_CHUNK) -> Alignment:
     """Align ``words`` to ``audio``; warns (TranscriptMismatchWarning) when they do not match.
@@ -71,11 +87,8 @@ def align(audio: Audio, words: list[Word], text_path: str | os.PathLike | None =
                                                  phones_per_second, spread)
     if pos < len(tokens):          # the audio ran out: squeeze the rest into the end
         problems.append(f"{len(tokens) - pos} words found no speech")
-        rest = tokens[pos:]
-        room = 0.012 * sum(len(t.phones) for t in rest)          # at least 12 ms a phone
-        tail = max(0.0, min(placed[-1][2] if placed else 0.0, duration - room))
-        placed = [(ph, s, min(e, tail), k) for ph, s, e, k in placed if s < tail]
-        placed += [(ph, s, e, pos + k) for ph, s, e, k in _spread(rest, tail, duration, act)]
+        placed, start = _make_room(placed, duration, 0.012 * sum(len(t.phones) for t in tokens[pos:]))
+        placed += [(ph, s, e, pos + k) for ph, s, e, k in _spread(tokens[pos:], start, duration, act)]
     phones = refine_pause_edges(_timeline(placed, tokens, words, duration), audio.samples, audio.rate)
     problems += _mismatch(phones, act, scores, tokens)
     if problems:

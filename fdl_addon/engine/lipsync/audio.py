@@ -194,7 +194,7 @@ def _resampled(source: _Source, rate_in: int, rate_out: int) -> np.ndarray:
     out = np.empty(n_out, dtype=np.float32)
     # Outputs n and n + up share a phase and their inputs lie ``down`` apart, so each residue of n
     # modulo ``up`` is one strided view of the input times one row of taps.
-    block = up * max(1, (_BLOCK << 5) // up)        # about a million outputs
+    block = up * max(1, (_BLOCK << 3) // up)        # about a quarter of a million outputs
     for a in range(0, n_out, block):
         m = min(block, n_out - a)
         first = (a * down) // up - half + 1
@@ -236,7 +236,7 @@ def peak_level(samples: np.ndarray, rate: int, window: float = 0.02) -> float:
 
 def pcm_gain(samples: np.ndarray) -> float:
     """Gain that brings a quiet (or clipping float) recording to a usable 16-bit level."""
-    peak = float(np.max(np.abs(samples))) if len(samples) else 0.0
+    peak = max(float(samples.max()), -float(samples.min())) if len(samples) else 0.0   # (no |x| copy)
     return 0.9 / peak if peak > 0 and (peak < 0.25 or peak > 1.0) else 1.0
 
 

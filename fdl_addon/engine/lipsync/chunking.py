@@ -1,8 +1,8 @@
 """Where a recording pauses: an energy voice-activity detector and the cuts for long recordings.
 
 PocketSphinx's phone alignment keeps a back-pointer per state and frame, so its memory grows with
-(words x frames); a ten-minute file is therefore aligned in blocks of at most ``MAX_CHUNK``
-seconds that end in the middle of pauses, where no word is split (see :mod:`.longform`). The
+(words x frames); a recording is therefore aligned in blocks of a few seconds (``BLOCK``, at most
+``MAX_CHUNK``) that end in the middle of pauses, where no word is split (see :mod:`.longform`). The
 detector works on 10 ms frames with thresholds relative to the recording's own noise floor and peak
 level, so it copes with digital silence (synthetic speech) and with a noisy room alike.
 """
@@ -17,10 +17,12 @@ import numpy as np
 FRAME = 0.01               # seconds per analysis frame (PocketSphinx's frame rate too)
 MIN_PAUSE = 0.15           # shorter quiet stretches are closures inside speech, not pauses
 MAX_CHUNK = 20.0           # longest stretch aligned in one PocketSphinx pass
-MIN_CHUNK = 6.0            # chunks cut inside speech are at least this long
-#: A block ends in the longest pause between these many seconds after its start where there is one.
+#: A block ends in the longest pause between these many seconds after its start where there is one
+#: (a shorter block means fewer tokens to choose from and a cheaper phone pass; 5-12 s blocks
+#: aligned the benchmark's ten minutes as well, 2-3 % slower).
 BLOCK = (2.0, 6.0)
-SHORTEST_BLOCK = 0.5
+SHORTEST_BLOCK = 0.5       # ... else in one this short
+LAST_BLOCK = 1.0           # the last block is at least this long
 _BLOCK_SAMPLES = 1 << 20   # samples squared at a time (no float64 copy of a whole recording)
 
 
@@ -46,11 +48,12 @@ class Activity:
         found = pauses(self)
         return (np.array([(a + b) / 2 for a, b in found]), np.array([b - a for a, b in found]))
 
-    def longest_quiet(self, start: float, end: float) -> float:
-        """Seconds of the longest non-speech stretch between two times."""
+    def has_pause(self, start: float, end: float) -> bool:
+        """Whether the speech between two times pauses (silence before its first or after its last
+        speech frame does not count)."""
         a, b = max(int(round(start / FRAME)), 0), max(int(round(end / FRAME)), 0)
-        runs = _runs(self.speech[a:b], False)
-        return max((e - s for s, e in runs), default=0) * FRAME
+        speech = np.flatnonzero(self.speech[a:b])
+        return len(speech) > 0 and speech[-1] - speech[0] + 1 > len(speech)
 
 
 def frame_energy(samples: np.ndarray, n: int) -> np.ndarray:
@@ -102,38 +105,29 @@ def pauses(act: Activity, shortest: float = MIN_PAUSE) -> list[tuple[float, floa
     return [(a * FRAME, b * FRAME) for a, b in _runs(act.speech, False) if (b - a) * FRAME >= shortest]
 
 
-def next_cut(act: Activity, start: float, duration: float, longest: float = MAX_CHUNK,
-             shortest: float = MIN_CHUNK) -> float:
-    """Where the chunk beginning at ``start`` should end: the recording's end if it is near,
-    else the middle of the longest pause giving a chunk of ``shortest``..``longest`` seconds (with
-    no pause there, the quietest 10 ms frame of that window)."""
-    if duration - start <= longest:
-        return duration
-    lo, hi = start + shortest, start + longest
-    inside = [(b - a, (a + b) / 2) for a, b in pauses(act) if lo <= (a + b) / 2 <= hi]
-    if inside:
-        return round(max(inside)[1], 2)
-    a, b = int(lo / FRAME), min(int(hi / FRAME), len(act.level))
-    return round((a + int(np.argmin(act.level[a:b]))) * FRAME, 2) if b > a else hi
-
-
 def next_block(act: Activity, start: float, duration: float, longest: float = MAX_CHUNK,
                shortest: float = BLOCK[0], target: float = BLOCK[1]) -> tuple[float, bool]:
     """Where the block beginning at ``start`` ends, and whether that is in a pause: the recording's
     end if it is within ``target`` seconds, else the middle of the longest pause giving a block of
     ``shortest`` .. ``target`` seconds, else of ``target`` .. ``longest``, else of ``SHORTEST_BLOCK``
-    .. ``shortest`` seconds, else (unbroken speech) the quietest moment of the first window."""
+    .. ``shortest`` seconds, else (unbroken speech) the quietest 10 ms of ``shortest`` .. twice
+    ``target`` seconds."""
     target = min(target, longest)
     shortest = min(shortest, target / 2)
     if duration - start <= target:
         return duration, True
     middles, lengths = act.pause_middles
+    last = duration - LAST_BLOCK                # no block that leaves a sliver of speech for the last
     for lo, hi in ((start + shortest, start + target), (start + target, start + longest),
                    (start + SHORTEST_BLOCK, start + shortest)):
-        i, j = np.searchsorted(middles, lo, "left"), np.searchsorted(middles, hi, "right")
+        i, j = np.searchsorted(middles, lo, "left"), np.searchsorted(middles, min(hi, last), "right")
         if j > i:
             return round(float(middles[i + int(np.argmax(lengths[i:j]))]), 2), True
-    return next_cut(act, start, duration, longest, shortest), False
+    a = int(round((start + shortest) / FRAME))
+    b = min(int(round((start + min(2 * target, longest)) / FRAME)), int(round(last / FRAME)))
+    if b <= a:
+        return duration, True
+    return round((a + int(np.argmin(act.level[a:b]))) * FRAME, 2), False
 
 
 def audible(act: Activity, start: float, end: float, lead: float) -> tuple[float, float] | None:

@@ -7,7 +7,8 @@ nearest its centre when it is shorter than a frame (a 20 ms /b/ still gets a fra
   lip channels take the viseme's target exactly, the correction fading out over
   ``CONSTRAINT_FADE`` either side. Dominance blending alone leaves a short /b/ between open vowels
   ajar. Corrections are applied in segment order (where two fades overlap the later one wins), in
-  passes of non-overlapping segments so that each pass is one array operation.
+  passes of non-overlapping segments so that each pass is one array operation; finally every core
+  frame gets its target exactly, a p/b/m over an f/v where the two meet.
 - :func:`closure_override` is the Track's ``override``: after synchronisation has mixed in an
   expression's mouth, the lip FAPs move back to the module's own values, fully on the core frames
   and easing out over ``OVERRIDE_FADE`` either side (about three frames at 25 fps, so there is no
@@ -94,6 +95,12 @@ def constrain(values: np.ndarray, starts, ends, visemes, times: np.ndarray, tabl
         where = np.ix_(frame[rows], CONSTRAINED_COLUMNS)
         current = values[where]
         values[where] = current + weight[rows, None] * (targets[seg[rows]] - current)
+    # A fade must not undo a neighbour's core: core frames get their target exactly, p b m last.
+    core = weight == 1.0
+    kinds = np.asarray(visemes)[keep][seg]
+    for viseme in (LABIODENTAL, BILABIAL):
+        rows = np.flatnonzero(core & (kinds == viseme))
+        values[np.ix_(frame[rows], CONSTRAINED_COLUMNS)] = targets[seg[rows]]
 
 
 def closure_override(starts, ends, visemes, times: np.ndarray) -> np.ndarray:

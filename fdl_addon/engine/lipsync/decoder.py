@@ -30,8 +30,10 @@ BEAMS = (1e-100, 1e-200)
 FILLER = re.compile(r"^(<.*>|\[.*\]|\+.*\+|SIL|\(NULL\))?$")
 MIN_PHONE_FRAMES = 3                 # PocketSphinx frames per phone at least (3-state HMMs)
 #: Optional silence between words; the noise fillers are left out on purpose: "+SPN+" is a garbage
-#: model for speech and absorbed whole phrases of synthetic speech that way.
-SILENCE_PROB = 0.005
+#: model for speech and absorbed whole phrases of synthetic speech that way. Even the silence model
+#: can swallow seconds of continuous espeak-ng speech; a pass where it does is run again with the
+#: strict probability, which leaves silence only where the sound is really silent.
+SILENCE_PROB, STRICT_SILENCE_PROB = 0.005, 1e-30
 SILENCE_WORD = "<sil>"
 UNUSUAL_ENTRY = 0.01                 # grammar probability of the entries other than the usual one
 #: PocketSphinx frame k is analysed over a 25.6 ms window starting at k * 10 ms, so a change
@@ -78,14 +80,15 @@ def base_word(name: str) -> str:
 
 
 def word_pass(dec, window: list[Token], pcm: bytes, least: int | None = None, entries=(0,), usual: int = 0,
-              closing_silence: bool = True):
+              closing_silence: bool = True, silence_prob: float = SILENCE_PROB):
     """First pass: [(token text or SIL, first frame, last frame)], or None when no path exists.
 
     The path starts with one of the tokens at ``entries`` (offsets into ``window``; all but
     ``usual`` are unlikely) and goes on along the window. With ``least`` the grammar may end once
     the path has got ``least`` tokens into the window: by a silence, or -- without
     ``closing_silence``, for audio cut inside speech -- right after a word, so that no silence can
-    swallow the speech at the end. Without ``least`` it must go through the whole window."""
+    swallow the speech at the end. Without ``least`` it must go through the whole window.
+    ``silence_prob``: the probability of a silence between two words."""
     n = len(window)
     arcs = [(0, e + 1, 1.0 if e == usual else UNUSUAL_ENTRY, window[e].text) for e in entries if e < n]
     arcs += [(j, j + 1, 1.0, window[j].text) for j in range(1, n)]
@@ -101,7 +104,7 @@ def word_pass(dec, window: list[Token], pcm: bytes, least: int | None = None, en
                      for e in entries if e + 1 in ends]
     fsg = dec.create_fsg("lipsync", 0, final, arcs)
     for state in range(final + (closing_silence or least is None)):
-        fsg.add_silence(SILENCE_WORD, state, SILENCE_PROB)
+        fsg.add_silence(SILENCE_WORD, state, silence_prob)
     dec.add_fsg("lipsync", fsg)
     dec.activate_search("lipsync")
     dec.start_utt()
@@ -125,13 +128,13 @@ def entry_of(seg, window: list[Token], entries) -> int:
 def phone_pass(dec, window: list[Token], pcm: bytes):
     """Second pass after a successful first: [(phone, start frame, frames, token offset or -1,
     score)] over the audio, or None."""
-    try:
+    try:                                 # (no path through the states within the beam: RuntimeError)
         dec.set_alignment()
+        dec.start_utt()
+        dec.process_raw(pcm, full_utt=True)
+        dec.end_utt()
     except RuntimeError:
         return None
-    dec.start_utt()
-    dec.process_raw(pcm, full_utt=True)
-    dec.end_utt()
     phones, k = [], 0
     for word in dec.get_alignment():
         name = base_word(word.name)

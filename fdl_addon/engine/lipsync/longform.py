@@ -8,10 +8,10 @@ a few and may take many more than its speech time suggests (``SPREAD``). PocketS
 count. Two checks then guard each boundary between blocks:
 
 - the voice-activity detector checks the block's end, because a block ending in a pause must end
-  with a real word over speech and a silence over silence: when the last word lies mostly over
-  silence, is stretched over the closing pause or squeezed to the shortest length, it belongs to
-  the next block (align again with one word fewer); when the closing silence holds speech, the
-  block took too few (align again with more);
+  with a real word over speech and a silence over silence: when the closing silence holds speech,
+  the block took too few words (align again with at least as many more as that speech suggests);
+  when the last word lies mostly over silence, is stretched over the closing pause or squeezed to
+  the shortest length, it belongs to the next block (align again with one word fewer);
 - the next block's grammar may also begin up to ``RECLAIM`` tokens early (taking back the previous
   block's last words) or one token late (leaving its first word to the previous block), though
   these entries are less likely than the usual one. If the sound says so, the previous block is
@@ -19,9 +19,12 @@ count. Two checks then guard each boundary between blocks:
   block is aligned again from the corrected token.
 
 So a wrong count costs at most a word or two near one boundary and cannot push the rest of the
-recording out of step. A block without any pause to end at (``max_chunk`` of unbroken speech) ends
-at its quietest moment instead and keeps only the words that end ``COMMIT_MARGIN`` before that;
-the next block starts after them. The last block takes all remaining tokens.
+recording out of step. PocketSphinx's silence model can also swallow seconds of speech *inside*
+a block (continuous espeak-ng speech does that to it): a block whose speech has no pause, or whose
+pass put silence over speech, is decoded with a strict silence probability. A block without any
+pause to end at (unbroken speech) ends at its quietest moment instead, its grammar must then end
+with a word, and it keeps only the words that end ``COMMIT_MARGIN`` before its end; the next block
+starts after them. The last block takes all remaining tokens.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import decoder as sphinx
+from .audio import ALIGN_RATE as RATE
 from .audio import Audio, to_pcm16
 from .chunking import FRAME, Activity, audible, next_block
 from .decoder import Token, count_words
@@ -39,13 +43,14 @@ from .timeline import SIL
 LEAD = 0.2                 # seconds of the pauses around a block's speech that are decoded too
 SPREAD = (0.5, 1.6)        # a block takes between these multiples of its expected token count
 EXTRA = 4                  # ... plus this many
-COMMIT_MARGIN = 1.0        # a block cut inside speech keeps the words ending this long before its end
+COMMIT_MARGIN = 0.6        # a block cut inside speech keeps the words ending this long before its end
 LEFT_OVER = 0.2            # seconds of speech in a block's closing silence that mean words are missing
 #: The last word of a block belongs to the next one when less of it than this is speech (from its
 #: first speech frame on), or when it ends in a silent stretch this long.
 LAST_WORD_SPEECH, LAST_WORD_GAP = 0.5, 0.2
 RECLAIM = 3                # a block may take back up to this many tokens from the one before
 RETRIES = 3                # passes with more words for a block that left speech over
+SWALLOWED = 0.3            # seconds of speech inside a pass's silences that call for strict silence
 
 
 @dataclass
@@ -70,15 +75,16 @@ def _left_over(seg, start: float, act: Activity) -> float:
 
 
 def _verdict(seg, window: list[Token], start: float, act: Activity, ends: str = "pause") -> int:
-    """-1: the block's last word is not there -- from its first speech frame on it is mostly silent,
-    or it is stretched over the closing pause, or squeezed to the shortest length (a word may begin
-    in silence: PocketSphinx likes to start a stop's closure early); +1: speech is left in the
-    closing silence; 0: the end looks right. A block cut inside speech is checked for the +1 only."""
+    """+1: speech is left in the silence closing the block (too few words); -1: the block's last
+    word is not there -- from its first speech frame on it is mostly silent, or it is stretched
+    over the closing pause, or squeezed to the shortest length (a word may begin in silence:
+    PocketSphinx likes to start a stop's closure early); 0: the end looks right. A block cut inside
+    speech is checked for the +1 only."""
     words = [(first, last) for label, first, last in seg if label != SIL]
-    if not words:
+    if not words or _left_over(seg, start, act) >= LEFT_OVER:
         return 1
     if ends != "pause":
-        return 1 if _left_over(seg, start, act) >= LEFT_OVER else 0
+        return 0
     first, last = words[-1]
     a = int(round(start / FRAME)) + first
     b = a + last - first + 1
@@ -87,19 +93,42 @@ def _verdict(seg, window: list[Token], start: float, act: Activity, ends: str = 
     if not len(speech) or last - first + 1 <= sphinx.MIN_PHONE_FRAMES * phones:
         return -1
     heard, trailing = b - a - speech[0], (b - a - 1 - speech[-1]) * FRAME
-    if len(speech) < LAST_WORD_SPEECH * heard or trailing >= LAST_WORD_GAP:
-        return -1
-    return 1 if _left_over(seg, start, act) >= LEFT_OVER else 0
+    return -1 if len(speech) < LAST_WORD_SPEECH * heard or trailing >= LAST_WORD_GAP else 0
 
 
-def _first_pass(window: list[Token], pcm: bytes, least: int | None, entries=(0,), usual: int = 0,
-                ends: str = "pause"):
-    """(decoder, segmentation) of the word pass, trying the wider beam if the first finds no path.
-    A block cut inside speech must end with a word (see :func:`.decoder.word_pass`)."""
+def _swallowed(seg, start: float, act: Activity) -> float:
+    """Seconds of speech inside a word pass's silences, but for the closing one."""
+    last = max((i for i, (label, _, _) in enumerate(seg) if label != SIL), default=-1)
+    return sum(act.speech_between(start + first * FRAME, start + (end + 1) * FRAME)
+               for label, first, end in seg[:last] if label == SIL)
+
+
+def _first_pass(window: list[Token], pcm: bytes, least: int | None, start: float, act: Activity,
+                ends: str = "pause", entries=(0,), usual: int = 0):
+    """(decoder, segmentation) of the word pass, or None when no path exists. Where the block's
+    speech has no pause, with strict silence; else with the usual one, and again strict when its
+    silences swallow speech. A block cut inside speech must end with a word (see
+    :func:`.decoder.word_pass`)."""
+    usual_silence, strict = sphinx.SILENCE_PROB, sphinx.STRICT_SILENCE_PROB
+    if not act.has_pause(start, start + len(pcm) / (2 * RATE)):
+        return _first_pass_at(window, pcm, least, ends, entries, usual, strict)
+    found = _first_pass_at(window, pcm, least, ends, entries, usual, usual_silence)
+    if found is None or _swallowed(found[1], start, act) < SWALLOWED:
+        return found
+    tight = _first_pass_at(window, pcm, least, ends, entries, usual, strict)
+    if tight is not None and _swallowed(tight[1], start, act) < _swallowed(found[1], start, act):
+        return tight
+    # the decoder now holds the refused strict pass: decode the first choice again
+    return _first_pass_at(window, pcm, least, ends, entries, usual, usual_silence)
+
+
+def _first_pass_at(window, pcm, least, ends, entries, usual, silence):
+    """The word pass with one silence probability, trying the wider beam if the first finds no
+    path (the decoder then holds its hypothesis)."""
     for beam in sphinx.BEAMS:
         dec = sphinx.decoder(beam)
         sphinx.register(dec, window)
-        seg = sphinx.word_pass(dec, window, pcm, least, entries, usual, closing_silence=ends != "cut")
+        seg = sphinx.word_pass(dec, window, pcm, least, entries, usual, ends != "cut", silence)
         if seg is not None:
             return dec, seg
     return None
@@ -111,13 +140,13 @@ def _corrected(window: list[Token], pcm: bytes, seg, start: float, act: Activity
     up to ``RETRIES`` times."""
     count, verdict = count_words(seg), _verdict(seg, window, start, act, ends)
     if verdict < 0:
-        retry = _first_pass(window[:count - 1], pcm, None) if count > 1 else None
-        return retry if retry is not None and _verdict(retry[1], window, start, act, ends) >= 0 else None
+        retry = _first_pass(window[:count - 1], pcm, None, start, act, ends) if count > 1 else None
+        return retry if retry is not None and _verdict(retry[1], window, start, act, ends) == 0 else None
     for _ in range(RETRIES):
         if count >= len(window):
             return None
         more = _expected(window, count, _left_over(seg, start, act) * rate)
-        retry = _first_pass(window, pcm, min(count + max(1, int(0.7 * more)), len(window)))
+        retry = _first_pass(window, pcm, min(count + max(1, int(0.7 * more)), len(window)), start, act, ends)
         if retry is None:
             return None
         seg = retry[1]
@@ -132,7 +161,7 @@ def _decode(window: list[Token], pcm: bytes, least: int | None, start: float, ac
     """Word and phone passes over one block: (entry, phones) or None. Unless the block is the last,
     its end is verified and the count corrected (see the module doc); phones count tokens from the
     entry. ``rate``: phones per second of speech."""
-    found = _first_pass(window, pcm, least, entries, usual, ends)
+    found = _first_pass(window, pcm, least, start, act, ends, entries, usual)
     if found is None:
         return None
     dec, seg = found
@@ -143,8 +172,16 @@ def _decode(window: list[Token], pcm: bytes, least: int | None, start: float, ac
         if better is not None:
             dec, seg = better
         else:              # the decoder now holds a refused retry: decode the first choice again
-            dec, seg = _first_pass(window, pcm, None if least is None else max(1, least - entry))
-    phones = sphinx.phone_pass(dec, window[:count_words(seg)], pcm)
+            least = None if least is None else max(1, least - entry)
+            dec, seg = _first_pass(window, pcm, least, start, act, ends)
+    count = count_words(seg)
+    phones = sphinx.phone_pass(dec, window[:count], pcm)
+    if phones is None:                   # the phone pass lost its path: both passes, wider beam
+        dec = sphinx.decoder(sphinx.BEAMS[-1])
+        strict = not act.has_pause(start, start + len(pcm) / (2 * RATE))
+        silence = sphinx.STRICT_SILENCE_PROB if strict else sphinx.SILENCE_PROB
+        if sphinx.word_pass(dec, window[:count], pcm, None, silence_prob=silence) is not None:
+            phones = sphinx.phone_pass(dec, window[:count], pcm)
     return None if phones is None else (entry, phones)
 
 
@@ -201,7 +238,7 @@ class _Aligner:
         """Align an already placed block again with exactly ``count`` tokens, if its end check
         accepts that; True when it was replaced."""
         window = self.tokens[block.pos:block.pos + count]
-        found = _first_pass(window, block.pcm, None)
+        found = _first_pass(window, block.pcm, None, block.a, self.act, block.ends)
         if found is None or _verdict(found[1], window, block.a, self.act, block.ends) != 0:
             return False
         phones = sphinx.phone_pass(found[0], window, block.pcm)
@@ -214,7 +251,8 @@ class _Aligner:
     def _decode_block(self, block: _Block, window: list[Token], least: int | None, previous: _Block | None):
         """The phones of a block (token offsets from ``block.pos``), or None. Where the block after
         a checked one may begin a few tokens early or one late and does, the previous block is
-        aligned again and ``block.pos`` moves (see the module doc)."""
+        aligned again and ``block.pos`` moves (see the module doc). A grammar with several entries
+        that finds no path is followed by one with the usual entry only."""
         tokens, pos = self.tokens, block.pos
         after_pause = previous is not None and previous.ends == "pause"
         back = min(RECLAIM, previous.used - 1, pos) if after_pause else 0
@@ -225,9 +263,9 @@ class _Aligner:
         result = _decode(tokens[pos - back:pos + len(window)], block.pcm, wider, block.a, self.act, self.rate,
                          block.ends, tuple(range(back + 2)), back)
         shift = 0 if result is None else result[0] - back
-        if not shift:
-            return None if result is None else result[1]
-        if self._redo(previous, previous.used + shift):
+        if result is not None and not shift:
+            return result[1]
+        if shift and self._redo(previous, previous.used + shift):
             block.pos = pos + shift
             block.placed_from, block.scores_from = len(self.placed), len(self.scores)
             window = tokens[block.pos:pos + len(window)]
@@ -253,7 +291,8 @@ class _Aligner:
             if last:
                 window, least = tokens[pos:], None
             else:
-                window = tokens[pos:pos + int(np.ceil(SPREAD[1] * expected)) + EXTRA]
+                stop = pos + int(np.ceil(SPREAD[1] * expected)) + EXTRA
+                window = tokens[pos:stop if len(tokens) - stop > EXTRA else len(tokens)]
                 least = max(1, int(SPREAD[0] * expected) - 1)
             phones = self._decode_block(block, window, least, previous)
             pos = block.pos
