@@ -130,3 +130,14 @@ def test_override_pins_lip_closure_against_an_open_expression():
     out = synchronise(4, 25, expression=e, mouth=v, idle_head=False)
     assert out.column(5)[0] == pytest.approx((-330 + 3 * 40) / 4)
     assert out.column(5)[2] == pytest.approx(40.0) and out.column(4)[2] == pytest.approx(40.0)
+
+
+def test_linear_viseme_script_still_closes_a_two_frame_bilabial_under_surprise():
+    entries = [VisemeEntry("a", 10, 6), VisemeEntry("pbm", 1, 2), VisemeEntry("a", 10, 6)]
+    mouth = VisemeModule(entries).render(14, 25.0)
+    surprise = ExpressionModule([ExpressionEntry("surprise", 14)]).render(14, 25.0)
+    out = synchronise(14, 25, expression=surprise, mouth=mouth, idle_head=False)
+    for frame in (6, 7):
+        assert out.column(4)[frame] + out.column(5)[frame] >= 0          # inner lips meet
+        assert out.column(51)[frame] + out.column(52)[frame] >= 0        # outer lips meet
+    assert out.column(4)[2] + out.column(5)[2] < -100                    # and open on the vowel

@@ -3,7 +3,8 @@
 Viseme names as FDL viseme scripts write them (the paper's ``"a"``, ``"kg"``, ``"nl"``, ``"sz"``),
 with the Meta/Oculus names (``"PP"``, ``"aa"``, ``"ou"``...) accepted as aliases. The viseme -> FAP
 table lives in ``data/visemes.json`` so users can edit it. :class:`VisemeModule` is the paper's
-Viseme-FAP Mapping Module: a key at the centre of each viseme, linear interpolation between keys.
+Viseme-FAP Mapping Module: a key at the centre of each viseme, linear interpolation between keys,
+plus the hard constraints every mouth keeps (lips shut at p/b/m, lower lip on the teeth at f/v).
 """
 
 from __future__ import annotations
@@ -84,6 +85,13 @@ class VisemeModule:
         for j, col in enumerate(MOUTH_COLUMNS):
             track.values[:, col] = np.interp(t, centres, targets[:, j])
         track.weight[:, MOUTH_COLUMNS] = speech_weight(n_frames, starts, durations, numbers)[:, None]
+        # However short a p/b/m or f/v, its lips close (touch the teeth), here and after blending.
+        from .lipsync.constraints import closure_override, constrain
+
+        times = (t + 0.5) / fps
+        seg_starts, seg_ends = starts / fps, (starts + durations) / fps
+        constrain(track.values, seg_starts, seg_ends, numbers, times, self.table)
+        track.override = closure_override(seg_starts, seg_ends, numbers, times)
         return track
 
 
