@@ -11,11 +11,10 @@ alignment succeeded. A transcript that does not match the audio gives a warning,
 from __future__ import annotations
 
 import argparse
-import os
-import tempfile
 from pathlib import Path
 
 from ..errors import FDLInputError
+from ..fapfile import write_atomic
 from .timeline import Alignment
 
 
@@ -29,22 +28,6 @@ def format_tsv(alignment: Alignment) -> str:
         word = p.word.replace("\t", " ")
         rows.append(f"{start:.3f}\t{end:.3f}\t{p.phoneme}\t{word}")
     return "\n".join(rows) + "\n"
-
-
-def write_text_atomic(path: str | os.PathLike, text: str) -> None:
-    """Like ``fapfile.write_atomic`` but UTF-8 (transcript spellings may not be ASCII)."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
 
 
 def _fps(text: str) -> float:
@@ -83,9 +66,9 @@ def cmd_align(args) -> int:
         entries = viseme_entries(viseme_segments(alignment.phones), args.fps, total)
         script = format_script(entries, f"Viseme script of {Path(args.speech).name}: {total} frames at "
                                         f"{args.fps:g} fps ({alignment.duration:.3f} s)")
-    write_text_atomic(outputs[0], tsv)
+    write_atomic(outputs[0], tsv)
     if script is not None:
-        write_text_atomic(outputs[1], script)
+        write_atomic(outputs[1], script)
     words = len(alignment.words())
     print(f"aligned {words} words, {len(alignment.phones)} phonemes over {alignment.duration:.2f} s -> "
           + ", ".join(str(o) for o in outputs))
