@@ -219,38 +219,22 @@ def bake(stream: FapStream, mesh, armature=None, *, scene=None, start_frame: int
     placement = "active"
     key = mesh.data.shape_keys
     if key is not None:
-        slot = action_api.ensure_slot(action, key)
-        action_api.remove_written(action, slot)
-        bag = action_api.channelbag(action, slot)
-        written = []
-        for name, values in channels.keys.items():
-            path = f'key_blocks["{bpy.utils.escape_identifier(name)}"].value'
-            action_api.write_fcurve(bag, path, 0, frames, values, "FAP shape keys")
-            written.append((path, 0))
-        action_api.record_written(action, slot, written)
-        curves += len(written)
+        slot, count = _write_curves(action, key, frames, (
+            (f'key_blocks["{bpy.utils.escape_identifier(name)}"].value', 0, values, "FAP shape keys")
+            for name, values in channels.keys.items()))
+        curves += count
         for name in fmap.key_names() - set(channels.keys):
             if name in key.key_blocks:
                 key.key_blocks[name].value = 0.0
         placement = action_api.assign(key, action, slot)
     if armature is not None:
-        slot = action_api.ensure_slot(action, armature)
-        action_api.remove_written(action, slot)
-        bag = action_api.channelbag(action, slot)
-        written = []
-        for bone, q in channels.rotations.items():
+        for bone in channels.rotations:
             armature.pose.bones[bone].rotation_mode = "QUATERNION"
-            path = f'pose.bones["{bpy.utils.escape_identifier(bone)}"].rotation_quaternion'
-            for i in range(4):
-                action_api.write_fcurve(bag, path, i, frames, q[:, i], bone)
-                written.append((path, i))
-        for bone, loc in channels.locations.items():
-            path = f'pose.bones["{bpy.utils.escape_identifier(bone)}"].location'
-            for i in range(3):
-                action_api.write_fcurve(bag, path, i, frames, loc[:, i], bone)
-                written.append((path, i))
-        action_api.record_written(action, slot, written)
-        curves += len(written)
+        slot, count = _write_curves(action, armature, frames, (
+            (f'pose.bones["{bpy.utils.escape_identifier(bone)}"].{prop}', i, values[:, i], bone)
+            for prop, table in (("rotation_quaternion", channels.rotations), ("location", channels.locations))
+            for bone, values in table.items() for i in range(values.shape[1])))
+        curves += count
         for bone in fmap.bone_names():
             pb = armature.pose.bones.get(bone)
             if pb is not None:
@@ -270,6 +254,20 @@ def bake(stream: FapStream, mesh, armature=None, *, scene=None, start_frame: int
     unmapped = sorted((used - mapped - {1, 2}) | used_high_level(stream) | (used & {1, 2}))
     return BakeReport(action.name, start_frame, start_frame + stream.n_frames - 1, stream.fps, curves,
                       curves * stream.n_frames, sorted(mapped), unmapped, channels.clamped, placement)
+
+
+def _write_curves(action, owner, frames, curves) -> tuple:
+    """Replace what the baker wrote before in ``owner``'s slot with ``curves`` (data path, index,
+    values, group); returns the slot and how many F-curves were written."""
+    slot = action_api.ensure_slot(action, owner)
+    action_api.remove_written(action, slot)
+    bag = action_api.channelbag(action, slot)
+    written = []
+    for path, index, values, group in curves:
+        action_api.write_fcurve(bag, path, index, frames, values, group)
+        written.append((path, index))
+    action_api.record_written(action, slot, written)
+    return slot, len(written)
 
 
 def used_high_level(stream: FapStream) -> set[int]:
