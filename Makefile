@@ -2,7 +2,8 @@
 # and `make test`. Everything runs with .venv/bin/python.
 PY := .venv/bin/python
 PY45 := .venv-4.5/bin/python
-BPY45 := 4.5.15
+PY313 = $(shell tools/find_python.sh 3.13)
+PY311 = $(shell tools/find_python.sh 3.11)
 OUT := out
 
 .PHONY: sample setup setup-4.5 test lint bench extension clean
@@ -19,13 +20,14 @@ setup: .venv/.installed
 .venv/.installed: pyproject.toml
 	@command -v espeak-ng >/dev/null && command -v sox >/dev/null || \
 	    { apt-get update -qq && apt-get install -y -qq espeak-ng sox; }
-	python3.11 -m venv .venv || python3 -m venv .venv
+	@tools/find_python.sh 3.13 >/dev/null
+	$(PY313) -m venv .venv
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e ".[dev]"
 	mkdir -p $(OUT)
 	touch $@
 
-# The whole suite on Blender 5.0, then the Blender-layer tests again on Blender 4.5 LTS.
+# The whole suite on Blender 5.3, then the Blender-layer tests again on Blender 4.5 LTS.
 test: setup setup-4.5
 	$(PY) -m pytest -q
 	$(PY45) -m pytest -q tests/blender tests/blender_ext tests/blender_pursuit
@@ -33,9 +35,10 @@ test: setup setup-4.5
 setup-4.5: .venv-4.5/.installed
 
 .venv-4.5/.installed: pyproject.toml
-	python3.11 -m venv .venv-4.5 || python3 -m venv .venv-4.5
+	@tools/find_python.sh 3.11 >/dev/null
+	$(PY311) -m venv .venv-4.5
 	$(PY45) -m pip install -q --upgrade pip
-	$(PY45) -m pip install -q -e . "bpy==$(BPY45)" pytest scipy scikit-image
+	$(PY45) -m pip install -q -e ".[dev]"
 	touch $@
 
 lint: setup
