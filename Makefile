@@ -6,7 +6,7 @@ PY313 = $(shell tools/find_python.sh 3.13)
 PY311 = $(shell tools/find_python.sh 3.11)
 OUT := out
 
-.PHONY: sample setup setup-4.5 test lint bench extension clean
+.PHONY: sample setup setup-4.5 test lint bench extension rigs clean
 
 sample: setup
 	$(PY) -m fdl_addon.engine run sample_scenes/sample.fdl -o $(OUT)/sample.fap
@@ -40,6 +40,10 @@ setup-4.5: .venv-4.5/.installed
 	$(PY45) -m pip install -q --upgrade pip
 	$(PY45) -m pip install -q -e ".[dev]"
 	touch $@
+
+# The bundled heads, saved by Blender 4.5 LTS so that 4.5 and 5.x both open them without warnings.
+rigs: setup-4.5
+	$(PY45) rigs/build_rigs.py
 
 lint: setup
 	$(PY) -m ruff check .

@@ -49,7 +49,7 @@ def test_manifest_passes_blenders_validator(tmp_path):
                             capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
     text = (REPO / "blender_manifest.toml").read_text()
-    assert 'blender_version_min = "4.4.0"' in text and 'id = "fdl_addon"' in text
+    assert 'blender_version_min = "4.5.0"' in text and 'id = "fdl_addon"' in text
 
 
 def test_validator_rejects_a_broken_manifest(tmp_path):

@@ -1,8 +1,9 @@
 """Every contact with Blender's animation data model: actions, slots, channelbags, F-curves, NLA.
 
-Blender 4.4 introduced layered actions with slots, and 5.0 removed ``Action.fcurves``. This module
-is the one place that knows about it; the rest of the add-on calls the functions below. One code
-path covers 4.4 and later: ``layer -> keyframe strip -> strip.channelbag(slot, ensure=True)``.
+This is the one module that knows how the supported Blender versions (4.5 LTS to 5.3) differ; the
+rest of the add-on calls the functions below. Channelbags are found and made with Blender's own
+``bpy_extras.anim_utils`` helpers (5.0 added ``action_ensure_channelbag_for_slot``; on 4.5 the
+keyframe strip makes it), and 5.x takes an F-curve's group in ``fcurves.new`` (4.5 sets it after).
 
 The baker owns its actions: they carry the custom property ``fdl_bake`` and remember which F-curves
 they wrote, so baking again replaces exactly those and leaves everything else alone.
@@ -14,6 +15,7 @@ import json
 
 import bpy
 import numpy as np
+from bpy_extras import anim_utils
 
 from ..engine.errors import FDLInputError
 
@@ -25,11 +27,15 @@ WRITTEN_PROP = "fdl_written"
 NLA_TRACK = "FDL bake"
 
 
+#: The oldest Blender the add-on runs on (4.5 LTS); keep in step with ``blender_manifest.toml``.
+MIN_VERSION = (4, 5, 0)
+
+
 def check_version() -> None:
-    """Refuse to run on a Blender without slotted actions (before 4.4)."""
-    if bpy.app.version < (4, 4, 0):
-        raise FDLInputError(f"Blender {bpy.app.version_string} is too old: fdl_addon needs 4.4 or later "
-                            "(layered actions with slots)")
+    """Refuse to run on a Blender older than :data:`MIN_VERSION`."""
+    if bpy.app.version < MIN_VERSION:
+        raise FDLInputError(f"Blender {bpy.app.version_string} is too old: fdl_addon needs "
+                            f"{'.'.join(map(str, MIN_VERSION[:2]))} or later")
 
 
 def id_type_of(id_block) -> str:
@@ -76,19 +82,14 @@ def find_slot(action, id_block):
 
 def channelbag(action, slot, create: bool = True):
     """The channelbag holding ``slot``'s F-curves (``None`` when absent and not created)."""
-    if not action.layers:
-        if not create:
-            return None
-        action.layers.new("FDL")
-    layer = action.layers[0]
-    if not layer.strips:
-        if not create:
-            return None
-        layer.strips.new(type="KEYFRAME")
-    strip = layer.strips[0]
-    if create:
-        return strip.channelbag(slot, ensure=True)
-    return strip.channelbag(slot)
+    if not create:
+        return anim_utils.action_get_channelbag_for_slot(action, slot)
+    ensure = getattr(anim_utils, "action_ensure_channelbag_for_slot", None)
+    if ensure is not None:
+        return ensure(action, slot)
+    layer = action.layers[0] if action.layers else action.layers.new("FDL")
+    strip = layer.strips[0] if layer.strips else layer.strips.new(type="KEYFRAME")
+    return strip.channelbag(slot, ensure=True)
 
 
 def _written(action) -> dict:
@@ -120,7 +121,7 @@ def record_written(action, slot, paths) -> None:
 
 
 def _new_fcurve(bag, data_path: str, index: int, group: str):
-    """A new F-curve in ``group``: 5.0 takes ``group_name`` directly, 4.4/4.5 need the group set."""
+    """A new F-curve in ``group``: 5.x takes ``group_name`` directly, 4.5 needs the group set."""
     try:
         return bag.fcurves.new(data_path, index=index, group_name=group)
     except TypeError:

@@ -3,7 +3,6 @@
 A bake of a scene with speech places the ``.wav`` on the frame the animation starts and replaces
 the strip an earlier bake added (strips carry the custom property :data:`STRIP_PROP`); a bake
 without speech removes it. Playback is set to follow the audio so lips and sound stay in sync.
-This module owns the sequencer API differences: Blender 4.4 renamed ``sequences`` to ``strips``.
 """
 
 from __future__ import annotations
@@ -20,25 +19,17 @@ STRIP_PROP = "fdl_speech"
 STRIP_NAME = "FDL speech"
 
 
-def _strips(editor):
-    return editor.strips if hasattr(editor, "strips") else editor.sequences
-
-
-def _all_strips(editor):
-    return editor.strips_all if hasattr(editor, "strips_all") else editor.sequences_all
-
-
 def speech_strips(scene) -> list:
     """The strips an earlier bake placed."""
     editor = scene.sequence_editor
     if editor is None:
         return []
-    return [s for s in _all_strips(editor) if s.get(STRIP_PROP)]
+    return [s for s in editor.strips_all if s.get(STRIP_PROP)]
 
 
 def _free_channel(editor, start: int, end: int) -> int:
     """The lowest channel with nothing overlapping frames ``start``..``end``."""
-    busy = {s.channel for s in _all_strips(editor)
+    busy = {s.channel for s in editor.strips_all
             if s.frame_final_start < end and s.frame_final_end > start}
     channel = 1
     while channel in busy:
@@ -53,7 +44,7 @@ def remove_speech(scene) -> int:
     sounds = {s.sound for s in strips if getattr(s, "sound", None) is not None}
     editor = scene.sequence_editor
     for strip in strips:
-        _strips(editor).remove(strip)
+        editor.strips.remove(strip)
     for sound in sounds:
         if sound.users == 0:
             bpy.data.sounds.remove(sound)
@@ -70,7 +61,7 @@ def place_speech(scene, wav: str | os.PathLike, start_frame: int):
     editor = scene.sequence_editor or scene.sequence_editor_create()
     channel = _free_channel(editor, start_frame, start_frame + 1)
     try:
-        strip = _strips(editor).new_sound(STRIP_NAME, str(path), channel, int(start_frame))
+        strip = editor.strips.new_sound(STRIP_NAME, str(path), channel, int(start_frame))
     except RuntimeError as exc:
         raise AudioError(f"Blender cannot load the recording: {str(exc).strip()}", path) from None
     strip[STRIP_PROP] = True
