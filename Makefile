@@ -5,8 +5,10 @@ PY45 := .venv-4.5/bin/python
 PY313 = $(shell tools/find_python.sh 3.13)
 PY311 = $(shell tools/find_python.sh 3.11)
 OUT := out
+# The bpy pin of pyproject.toml's "blender" extra for a major version: $(call bpy_pin,5) -> bpy==5.3.1
+bpy_pin = $(shell sed -n 's/.*"\(bpy==$(1)\.[0-9.]*\);.*/\1/p' pyproject.toml)
 
-.PHONY: sample setup setup-4.5 test lint bench extension rigs clean
+.PHONY: sample setup setup-4.5 bare test lint bench extension rigs clean
 
 sample: setup
 	$(PY) -m fdl_addon.engine run sample_scenes/sample.fdl -o $(OUT)/sample.fap
@@ -27,8 +29,9 @@ setup: .venv/.installed
 	mkdir -p $(OUT)
 	touch $@
 
-# The whole suite on Blender 5.3, then the Blender-layer tests again on Blender 4.5 LTS.
-test: setup setup-4.5
+# The whole suite on Blender 5.3, then the Blender-layer tests again on Blender 4.5 LTS. The bare
+# Blenders (nothing but bpy) are where the extension zip is installed and run with its own wheels.
+test: setup setup-4.5 bare
 	$(PY) -m pytest -q
 	$(PY45) -m pytest -q tests/blender tests/blender_ext tests/blender_pursuit
 
@@ -44,6 +47,20 @@ setup-4.5: .venv-4.5/.installed
 # The bundled heads, saved by Blender 4.5 LTS so that 4.5 and 5.x both open them without warnings.
 rigs: setup-4.5
 	$(PY45) rigs/build_rigs.py
+
+bare: .venv-bare/.installed .venv-bare-4.5/.installed
+
+.venv-bare/.installed: pyproject.toml
+	@tools/find_python.sh 3.13 >/dev/null
+	$(PY313) -m venv .venv-bare
+	.venv-bare/bin/python -m pip install -q "$(call bpy_pin,5)"
+	touch $@
+
+.venv-bare-4.5/.installed: pyproject.toml
+	@tools/find_python.sh 3.11 >/dev/null
+	$(PY311) -m venv .venv-bare-4.5
+	.venv-bare-4.5/bin/python -m pip install -q "$(call bpy_pin,4)"
+	touch $@
 
 lint: setup
 	$(PY) -m ruff check .

@@ -71,8 +71,12 @@ def naive_synchronise(n, fps, e, v, y, seed):
                 value = e.values[f, k] * (1 - share * yw) + y.values[f, k] * share * yw + v.values[f, k]
             if number in EYELIDS and y.blink is not None:
                 value += y.blink[f] * (CLOSED_LIDS[number] - value)
+            for t in (e, v, y):
+                if t.override is not None:
+                    value += min(max(t.override[f, k], 0.0), 1.0) * (t.values[f, k] - value)
             if number in HEAD:
-                value = (e.values[f, k] + noise[number][f]) * (1 - yw) + y.values[f, k] * yw
+                still = e.values[f, k] + v.values[f, k] + noise[number][f]
+                value = still * (1 - yw) + (y.values[f, k] + e.values[f, k]) * yw
             out[f, k] = value
     return out
 

@@ -1,11 +1,13 @@
 """Build the Blender extension zip(s): ``python tools/build_extension.py`` (``make extension``).
 
-Stages ``blender_manifest.toml`` and ``fdl_addon/`` into ``out/extension/fdl_addon``, fetches
-the Python wheels Blender does not ship (numpy it does) with ``pip download --only-binary`` for
-each Blender platform, lists them in the staged manifest (``wheels``, ``platforms``), then runs
-Blender's own ``blender_ext.py validate`` and ``build --split-platforms`` from the ``bpy`` wheel,
-writing one zip per platform to ``dist/``. Downloads happen here, at build time only: the
-installed extension never goes online.
+Stages ``blender_manifest.toml``, ``fdl_addon/`` and the bundled heads and sample scene (into
+``fdl_addon/assets/``, see :mod:`fdl_addon.assets`) into ``out/extension/fdl_addon``, fetches the
+Python wheels Blender does not ship (numpy it does) with ``pip download --only-binary`` for each
+Blender platform and for each supported Blender's Python (:data:`PYTHON_VERSIONS`), lists them in
+the staged manifest (``wheels``, ``platforms``), then runs Blender's own ``blender_ext.py validate``
+and ``build --split-platforms`` from the ``bpy`` wheel, writing one zip per platform to ``dist/``
+that installs on every supported Blender. Downloads happen here, at build time only: the installed
+extension never goes online.
 
 ``--wheel-dir DIR`` takes wheels from DIR instead of downloading; ``--no-wheels`` builds one zip
 for every platform without dependencies (for tests, or a Blender with them installed).
@@ -26,10 +28,17 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 
-# The dependencies bundled as wheels, pinned to the versions the tests run against. OpenCV stays
-# at 4.11: 4.12 needs numpy 2, and Blender 4.5 and 5.0 ship numpy 1.26. pocketsphinx's own
-# dependency (sounddevice) serves live microphone input only, which the add-on never uses.
-REQUIREMENTS = ("lupa==2.8", "opencv-contrib-python-headless==4.11.0.86", "pocketsphinx==5.1.1")
+# The dependencies bundled as wheels, pinned. OpenCV: the plain headless build is the smallest one
+# with every call the add-on makes (Haar cascades, FaceDetectorYN, video decoding; no contrib
+# module), and 4.11 is the newest whose one abi3 wheel runs on both numpy 1.26 (Blender 4.5) and
+# numpy 2 (Blender 5.x). pocketsphinx's own dependency (sounddevice) serves live microphone input
+# only, which the add-on never uses.
+REQUIREMENTS = ("lupa==2.8", "opencv-python-headless==4.11.0.86", "pocketsphinx==5.1.1")
+#: The Pythons of the supported Blenders: 4.5 LTS embeds 3.11, 5.1 to 5.3 embed 3.13.
+PYTHON_VERSIONS = ("3.11", "3.13")
+#: What goes into ``fdl_addon/assets/``: folder there -> (repository folder, file patterns).
+ASSETS = {"heads": ("rigs", ("*.blend",)),
+          "sample_scenes": ("sample_scenes", ("*.fdl", "*.sb", "*.txt", "*.wav"))}
 
 # Blender platform -> the wheel platform tags pip may pick for it. pip extends a macOS tag to the
 # older macOS releases itself; manylinux tags are listed one by one (Blender needs glibc 2.28).
@@ -80,43 +89,62 @@ def wheel_platforms(wheel: Path) -> list[str]:
     return sorted({p for part in tag.split(".") for p in convert(part)})
 
 
-def pip_download_command(requirement: str, platform: str, dest: Path) -> list[str]:
-    """The ``pip download`` call fetching ``requirement``'s binary wheel for a Blender platform."""
+def wheel_python_versions(wheels) -> list[str]:
+    """The Python versions a set of wheels serves, as Blender's extension tooling reads them."""
+    versions = _blender_ext_module().python_versions_from_wheels([str(w) for w in wheels])
+    if isinstance(versions, str):
+        raise BuildError(f"cannot read Python versions of the wheels: {versions}")
+    return sorted(".".join(map(str, v)) for v in versions)
+
+
+def pip_download_command(requirement: str, platform: str, python: str, dest: Path) -> list[str]:
+    """The ``pip download`` call fetching ``requirement``'s binary wheel for a Blender platform
+    and Python version."""
     command = [sys.executable, "-m", "pip", "download", "--quiet", "--no-deps", "--only-binary=:all:",
-               "--python-version", "3.11", "--implementation", "cp", "--dest", str(dest)]
+               "--python-version", python, "--implementation", "cp", "--dest", str(dest)]
     for tag in PLATFORM_TAGS[platform]:
         command += ["--platform", tag]
     return command + [requirement]
 
 
 def download_wheels(cache: Path, platforms: list[str]) -> dict[str, list[Path]]:
-    """Wheels per platform, downloaded into ``cache/<platform>/`` (kept between builds). A platform
-    PyPI lacks a wheel for is left out, except linux-x64, which must build."""
+    """Wheels per platform (for every Python in :data:`PYTHON_VERSIONS`), downloaded into
+    ``cache/<platform>/<python>/`` (kept between builds). A platform PyPI lacks a wheel for is
+    left out, except linux-x64, which must build."""
     found = {}
     for platform in platforms:
-        dest = cache / platform
-        dest.mkdir(parents=True, exist_ok=True)
-        wheels = []
-        for requirement in REQUIREMENTS:
-            result = subprocess.run(pip_download_command(requirement, platform, dest),
-                                    capture_output=True, text=True)
-            if result.returncode != 0:
-                message = (result.stderr.strip().splitlines() or ["pip failed"])[-1]
+        wheels = set()
+        for python in PYTHON_VERSIONS:
+            missing = _download_for(cache / platform / python, platform, python, wheels)
+            if missing:
                 if platform == REQUIRED_PLATFORM:
-                    raise BuildError(f"no {requirement} wheel for {platform}: {message}")
-                print(f"skipping {platform}: no {requirement} wheel ({message})")
-                wheels = None
+                    raise BuildError(missing)
+                print(f"skipping {platform}: {missing}")
                 break
-            name, version = requirement.split("==")
-            prefix = f"{name.replace('-', '_').lower()}-{version}-"
-            matches = [w for w in dest.glob("*.whl")
-                       if w.name.lower().startswith(prefix) and platform in wheel_platforms(w)]
-            if not matches:
-                raise BuildError(f"pip downloaded no {requirement} wheel for {platform} into {dest}")
-            wheels.append(max(matches))
-        if wheels:
-            found[platform] = wheels
+        else:
+            found[platform] = sorted(wheels)
     return found
+
+
+def _download_for(dest: Path, platform: str, python: str, wheels: set[Path]) -> str | None:
+    """Download every requirement for one platform and Python into ``dest``, adding the wheels to
+    ``wheels``; returns why one is missing, or None."""
+    dest.mkdir(parents=True, exist_ok=True)
+    for requirement in REQUIREMENTS:
+        result = subprocess.run(pip_download_command(requirement, platform, python, dest),
+                                capture_output=True, text=True)
+        if result.returncode != 0:
+            message = (result.stderr.strip().splitlines() or ["pip failed"])[-1]
+            return f"no {requirement} wheel for {platform} on Python {python} ({message})"
+        name, version = requirement.split("==")
+        prefix = f"{name.replace('-', '_').lower()}-{version}-"
+        matches = [w for w in dest.glob("*.whl")
+                   if w.name.lower().startswith(prefix) and platform in wheel_platforms(w)
+                   and {python, "3"} & set(wheel_python_versions([w]))]
+        if not matches:
+            raise BuildError(f"pip downloaded no {requirement} wheel for {platform} on Python {python} into {dest}")
+        wheels.add(max(matches))
+    return None
 
 
 def wheels_from_dir(directory: Path) -> list[Path]:
@@ -145,11 +173,16 @@ def manifest_with_wheels(text: str, wheels: list[str], platforms: list[str]) -> 
 
 
 def stage(stage_dir: Path, wheels: list[Path], platforms: list[str]) -> Path:
-    """Copy the add-on and its manifest into ``stage_dir/fdl_addon`` with ``wheels/``."""
+    """Copy the add-on, its assets and its manifest into ``stage_dir/fdl_addon`` with ``wheels/``."""
     root = stage_dir / "fdl_addon"
     if root.exists():
         shutil.rmtree(root)
     shutil.copytree(REPO / "fdl_addon", root, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    for name, (source, patterns) in ASSETS.items():
+        (root / "assets" / name).mkdir(parents=True)
+        for pattern in patterns:
+            for path in sorted((REPO / source).glob(pattern)):
+                shutil.copy2(path, root / "assets" / name / path.name)
     relative = []
     if wheels:
         (root / "wheels").mkdir()
@@ -177,6 +210,12 @@ def build(out_dir: Path, dist: Path, wheels: str | Path | None, platforms: list[
         per_platform = download_wheels(out_dir / "wheels", platforms)
         files = sorted({w for ws in per_platform.values() for w in ws})
         platforms = sorted(per_platform)
+        for platform, platform_wheels in per_platform.items():
+            declared = wheel_python_versions(platform_wheels)
+            if declared != list(PYTHON_VERSIONS):
+                raise BuildError(f"the {platform} wheels serve Python {', '.join(declared)}, "
+                                 f"not exactly {', '.join(PYTHON_VERSIONS)}")
+        print(f"wheels for Python {' and '.join(PYTHON_VERSIONS)} on {', '.join(platforms)}")
     elif wheels is not None:
         files = wheels_from_dir(Path(wheels))
         platforms = sorted({p for w in files for p in wheel_platforms(w)})

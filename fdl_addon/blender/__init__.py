@@ -14,8 +14,8 @@ import bpy  # noqa: F401  (fails early and clearly outside Blender)
 
 #: Submodules with ``register()``/``unregister()``, in registration order (properties before the
 #: operators that use them, operators before the panels that draw them).
-MODULES: list[str] = ["props", "ops_scene", "ops_storyboard", "ops_pursuit", "storyboard_ui", "panels",
-                      "cli_command"]
+MODULES: list[str] = ["props", "ops_scene", "ops_heads", "ops_storyboard", "ops_pursuit", "storyboard_ui",
+                      "panels", "cli_command"]
 
 _loaded: list = []
 

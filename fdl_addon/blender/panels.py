@@ -31,6 +31,7 @@ class FDL_PT_main(_FDLPanel, bpy.types.Panel):
         row = layout.row(align=True)
         row.prop(s, "fdl_path", text="Scene")
         row.operator("fdl.choose_scene", icon="FILEBROWSER", text="")
+        row.operator("fdl.use_sample_scene", icon="FILE_BLEND", text="")
         layout.prop(s, "head")
         head = head_of(context)
         if head is not None and not rigmap.has_map(head):
