@@ -6,6 +6,7 @@ differ slightly; these tolerances are far below anything visible on a face."""
 import importlib
 import sys
 
+import bpy
 import numpy as np
 import pytest
 from rigtools import RIGS, open_rig
@@ -71,3 +72,10 @@ def test_build_script_reproduces_the_committed_long_head(build_rigs):
     assert built["bones"].keys() == committed["bones"].keys() == {"neck", "head", "jaw", "eye.L", "eye.R"}
     for name, head in built["bones"].items():
         assert np.linalg.norm(head - committed["bones"][name]) < tolerance, name
+
+
+@pytest.mark.parametrize("name", ["round", "long"])
+def test_committed_heads_are_saved_by_the_oldest_supported_blender(name):
+    """A head saved by 4.5 LTS opens without warnings on 4.5 and 5.x; one saved by 5.x warns on 4.5."""
+    open_rig(name)
+    assert tuple(bpy.data.version[:2]) == (4, 5)
