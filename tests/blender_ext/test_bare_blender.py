@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import textwrap
 from pathlib import Path
@@ -20,6 +21,7 @@ REPO = Path(__file__).resolve().parents[2]
 #: The bare Blenders ``make test`` sets up, by the bpy minor version.
 BARE_VENVS = {(5, 3): REPO / ".venv-bare", (4, 5): REPO / ".venv-bare-4.5"}
 RESULT_PREFIX = "RESULT "
+CV2_NAME = re.compile(r"\bcv2\.([A-Za-z_][\w.]*[A-Za-z_\d])")
 
 SCRIPT = """
 import json, os, sys
@@ -31,7 +33,17 @@ installed = bpy.ops.extensions.package_install_files(filepath=sys.argv[-1], repo
 pkg = "bl_ext.user_default.fdl_addon"
 import cv2, lupa, pocketsphinx
 origins = {m.__name__: m.__file__.startswith(user) for m in (cv2, lupa, pocketsphinx)}
-detectors = [hasattr(cv2, name) for name in ("CascadeClassifier", "FaceDetectorYN", "VideoCapture")]
+
+def has(dotted):
+    obj = cv2
+    for part in dotted.split("."):
+        if not hasattr(obj, part):
+            return False
+        obj = getattr(obj, part)
+    return True
+
+
+missing_cv2 = [name for name in json.loads(os.environ["FDL_CV2_NAMES"]) if not has(name)]
 
 scene = bpy.context.scene
 scene.render.fps, scene.frame_start, scene.frame_end = 24, 1, 250
@@ -45,7 +57,7 @@ bag = action_api.channelbag(ad.action, ad.action_slot, create=False)
 keys = sorted({len(fc.keyframe_points) for fc in bag.fcurves})
 print("RESULT " + json.dumps(dict(
     installed=sorted(installed), enabled=bpy.context.preferences.addons.get(pkg) is not None,
-    origins=origins, detectors=detectors, added=sorted(added), sample=sorted(sample), baked=sorted(baked),
+    origins=origins, missing_cv2=missing_cv2, added=sorted(added), sample=sorted(sample), baked=sorted(baked),
     head=head.name, fdl_path=scene.fdl.fdl_path, curves=len(bag.fcurves), keys=keys,
     addon_file=sys.modules[pkg].__file__)), flush=True)
 sys.stdout.flush()
@@ -74,7 +86,11 @@ def test_the_zip_installs_and_bakes_the_sample_on_a_bare_blender(tmp_path, linux
     script = tmp_path / "bake_in_bare_blender.py"
     script.write_text(textwrap.dedent(SCRIPT), encoding="utf-8")
     env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "VIRTUAL_ENV"))}
-    env.update(BLENDER_USER_RESOURCES=str(tmp_path / "blender_user"), PYTHONNOUSERSITE="1")
+    cv2_names = sorted({m.group(1) for path in (REPO / "fdl_addon").rglob("*.py")
+                        for m in CV2_NAME.finditer(path.read_text(encoding="utf-8"))})
+    assert "VideoCapture" in cv2_names
+    env.update(BLENDER_USER_RESOURCES=str(tmp_path / "blender_user"), PYTHONNOUSERSITE="1",
+               FDL_CV2_NAMES=json.dumps(cv2_names))
     proc = subprocess.run([str(python), str(script), str(linux_zip)], cwd=tmp_path, env=env,
                           capture_output=True, text=True, timeout=600)
     lines = [line for line in proc.stdout.splitlines() if line.startswith(RESULT_PREFIX)]
@@ -83,7 +99,7 @@ def test_the_zip_installs_and_bakes_the_sample_on_a_bare_blender(tmp_path, linux
     assert r["installed"] == ["FINISHED"] and r["enabled"]
     assert r["addon_file"].startswith(str(tmp_path / "blender_user"))
     assert r["origins"] == {"cv2": True, "lupa": True, "pocketsphinx": True}, r["origins"]
-    assert all(r["detectors"])
+    assert r["missing_cv2"] == []          # the bundled OpenCV has every call the add-on makes
     assert r["added"] == r["sample"] == r["baked"] == ["FINISHED"], r
     assert r["fdl_path"].endswith("sample.fdl") and "assets" in r["fdl_path"]
     assert r["curves"] > 20

@@ -27,8 +27,11 @@ def test_build_without_wheels_validates_and_holds_the_whole_addon(tmp_path):
     assert archive.name == "fdl_addon-0.1.0.zip"
     names = set(zipfile.ZipFile(archive).namelist())
     for needed in ("blender_manifest.toml", "__init__.py", "engine/data/expressions.json",
-                   "engine/fdlwrite.py", "blender/ops_scene.py", "blender/panels.py"):
+                   "engine/fdlwrite.py", "blender/ops_scene.py", "blender/panels.py",
+                   "assets/heads/round_head.blend", "assets/heads/long_head.blend",
+                   "assets/sample_scenes/sample.fdl", "assets/sample_scenes/speech.wav"):
         assert needed in names
+    assert not any(n.startswith("assets/") and n.endswith(".py") for n in names)
     assert not any("__pycache__" in n or n.endswith(".pyc") or n.startswith("wheels/") for n in names)
     manifest = _manifest_in(archive)
     assert manifest["id"] == "fdl_addon" and "wheels" not in manifest and "platforms" not in manifest
@@ -56,12 +59,27 @@ def test_wheels_are_listed_in_the_staged_manifest_and_split_per_platform(tmp_pat
         assert generated["platforms"] == [platform] and generated["wheels"] == [f"./wheels/{wheel.name}"]
 
 
-def test_pip_is_asked_for_binary_cp311_wheels_that_blender_files_under_the_same_platform(tmp_path):
+def test_one_zip_declares_both_blender_pythons(tmp_path):
+    """Wheels for Python 3.11 (Blender 4.5) and 3.13 (Blender 5.x) in one zip: Blender's own reading
+    of the zip's wheels gives exactly the two."""
+    wheels = tmp_path / "wheels"
+    for python in ("cp311", "cp313"):
+        make_wheel(wheels, "fdl_tinydep", "manylinux_2_17_x86_64", python_tag=python)
+    dist = tmp_path / "dist"
+    assert build_extension.main(["--wheel-dir", str(wheels), "--out", str(tmp_path / "stage"),
+                                 "--dist", str(dist)]) == 0
+    (archive,) = dist.glob("*.zip")
+    generated = _manifest_in(archive)["build"]["generated"]
+    assert build_extension.wheel_python_versions(generated["wheels"]) == ["3.11", "3.13"]
+    assert list(build_extension.PYTHON_VERSIONS) == ["3.11", "3.13"]
+
+
+def test_pip_is_asked_for_binary_wheels_that_blender_files_under_the_same_platform(tmp_path):
     for platform, tags in build_extension.PLATFORM_TAGS.items():
-        command = build_extension.pip_download_command("lupa==2.8", platform, tmp_path)
+        command = build_extension.pip_download_command("lupa==2.8", platform, "3.13", tmp_path)
         assert command[:4] == [sys.executable, "-m", "pip", "download"]
         assert "--only-binary=:all:" in command and "--no-deps" in command
-        assert command[command.index("--python-version") + 1] == "3.11"
+        assert command[command.index("--python-version") + 1] == "3.13"
         assert [command[i + 1] for i, a in enumerate(command) if a == "--platform"] == list(tags)
         for tag in tags:           # Blender's own rule maps every tag back to this platform
             assert build_extension.wheel_platforms(Path(f"x-1-cp311-cp311-{tag}.whl")) == [platform]
@@ -72,8 +90,10 @@ def test_bundled_requirements_are_the_project_dependencies_blender_lacks():
     project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
     names = {d.split(">")[0].split("=")[0].split("<")[0].strip() for d in project["dependencies"]}
     bundled = {r.split("==")[0] for r in build_extension.REQUIREMENTS}
-    assert names - bundled == {"numpy"}          # Blender ships numpy
-    assert bundled <= names
+    # Blender ships numpy; the zip carries the plain headless OpenCV, the smallest build with every
+    # call the add-on makes, where development installs the contrib build.
+    assert names - bundled == {"numpy", "opencv-contrib-python-headless"}
+    assert bundled - names == {"opencv-python-headless"}
 
 
 def test_manifest_rewrite_replaces_earlier_lists_and_keeps_tables():
