@@ -68,10 +68,12 @@ def test_the_gaze_holds_in_the_dead_zone_and_while_the_face_is_hidden(eyes_only)
     s = eyes_only
     start, _ = SPANS["dead_zone"]
     _, end = SPANS["hidden"]
-    held = s.values[start + 12:end][:, [22, 24]] / DEG             # after the last pursuit settled
-    assert np.ptp(held, axis=0).max() < 0.5
-    assert held[0, 0] < -1 and held[0, 1] > 1                      # still toward the last side seen
-    hidden = _degrees(s, "hidden", 23)
+    frames = s.values[start + 12:end]                              # after the last pursuit settled
+    eyes = frames[:, [22, 24]] / DEG
+    gaze = eyes + frames[:, [48, 47]] / DEG                         # eye in head + head (yaw, pitch)
+    assert np.ptp(gaze, axis=0).max() < 0.5                         # the eyes hold it through idle drift
+    assert eyes[0, 0] < -1 and eyes[0, 1] > 1                       # still toward the last side seen
+    hidden = _degrees(s, "hidden", 23) + _degrees(s, "hidden", 49)
     assert np.ptp(hidden) < 0.3
 
 
@@ -79,7 +81,7 @@ def test_after_the_face_is_gone_the_eyes_return_to_default_behaviour(eyes_only):
     s = eyes_only
     right = np.abs(_tail(_degrees(s, "right", 23))).mean()
     gone = _degrees(s, "gone", 23)
-    assert np.ptp(gone[:20]) < 0.5                                  # kept for a moment ...
+    assert np.ptp((gone + _degrees(s, "gone", 49))[:20]) < 0.5     # the gaze kept for a moment ...
     assert np.abs(gone[-15:]).mean() < 0.5 * right                  # ... then back to mutual gaze
 
 

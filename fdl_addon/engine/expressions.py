@@ -34,6 +34,10 @@ class ExpressionDatabase:
             sets.update(load_fapsets(path, "expressions"))
         return cls(sets)
 
+    def updated(self, sets: dict[str, np.ndarray]) -> ExpressionDatabase:
+        """This database with ``sets`` added or replacing entries of the same name."""
+        return ExpressionDatabase({**self._sets, **sets})
+
     def names(self) -> list[str]:
         return sorted(self._sets)
 

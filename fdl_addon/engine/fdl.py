@@ -11,7 +11,11 @@ are relative to the FDL file. Every file runs in its own :class:`~.sandbox.Sandb
 
 Fields beyond the paper's: ``visemeScript`` (a viseme script instead of speech), ``fps``,
 ``seed``, ``blending`` (``"coarticulation"`` or ``"linear"``), ``expressionDatabase`` (extra JSON
-emotional databases), and ``head = "none"`` to switch the idle head motion off.
+emotional databases), ``head = "none"`` to switch the idle head motion off, ``headScript`` (a
+head storyboard file; or an inline ``head = {...}`` table), the look controls of
+:data:`.look.LOOK_FIELDS` (``visemeGain``, ``expressionGain``, ``visemeShare``, ``smoothing``) and
+``tables`` (viseme/expression table files; ``tables.json`` and ``<scene>.tables.json`` beside
+the FDL are found without it).
 """
 
 from __future__ import annotations
@@ -21,9 +25,19 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import FDLScriptError
+from .errors import FDLInputError, FDLScriptError
+from .look import LOOK_FIELDS, Look, discovered_tables
 from .sandbox import Sandbox
-from .storyboard import ExpressionEntry, EyeEntry, VisemeEntry, parse_expressions, parse_eyes, parse_visemes
+from .storyboard import (
+    ExpressionEntry,
+    EyeEntry,
+    HeadEntry,
+    VisemeEntry,
+    parse_expressions,
+    parse_eyes,
+    parse_head,
+    parse_visemes,
+)
 
 MAX_SCRIPT_BYTES = 4 * 1024 * 1024
 BLENDINGS = ("coarticulation", "linear")
@@ -31,7 +45,7 @@ HEAD_MODES = ("default", "none")
 
 _ALIASES = {"speechSound": "speakSound", "speechText": "speakText"}
 _FIELDS = ("speakSound", "speakText", "expressionScript", "eyesScript", "visemeScript", "head",
-           "output", "fps", "seed", "blending", "expressionDatabase")
+           "output", "fps", "seed", "blending", "expressionDatabase", "headScript", "tables", *LOOK_FIELDS)
 
 
 @dataclass
@@ -57,6 +71,9 @@ class Scene:
     blending: str = "coarticulation"
     head: str = "default"
     databases: list[Path] = field(default_factory=list)
+    gestures: list[HeadEntry] = field(default_factory=list)     # the head storyboard
+    look: Look = field(default_factory=Look)
+    tables: list[Path] = field(default_factory=list)            # viseme/expression table overrides
 
 
 def run_script(path: Path) -> Sandbox:
@@ -132,7 +149,7 @@ def load_scene(path: str | os.PathLike, expression_names: set[str] | None = None
     ``expression_names`` are the expressions the emotional database knows (the bundled database
     plus the scene's ``expressionDatabase`` files when None).
     """
-    from .expressions import ExpressionDatabase
+    from .look import expression_database
     from .visemes import viseme_number
 
     path = Path(path).resolve()
@@ -141,8 +158,8 @@ def load_scene(path: str | os.PathLike, expression_names: set[str] | None = None
     table = _get(main, "FDL", path)
     if table is None:
         table = {}
-        if all(_get(main, g, path) is None for g in ("expressions", "eyes", "Sentence")):
-            raise FDLScriptError("no 'FDL = {...}' table (and no expressions, eyes or Sentence "
+        if all(_get(main, g, path) is None for g in ("expressions", "eyes", "head", "Sentence")):
+            raise FDLScriptError("no 'FDL = {...}' table (and no expressions, eyes, head or Sentence "
                                  "storyboard) in this script", path)
     if not isinstance(table, dict):
         raise FDLScriptError("'FDL' must be a table of named fields", path)
@@ -154,19 +171,10 @@ def load_scene(path: str | os.PathLike, expression_names: set[str] | None = None
             raise FDLScriptError(f"unknown FDL field {key!r}" + (f" (did you mean {hint[0]!r}?)" if hint else ""),
                                  path)
 
-    databases = table.get("expressionDatabase") or []
-    if isinstance(databases, str):
-        databases = [databases]
-    db_paths = []
-    for i, name in enumerate(databases, 1):
-        if not isinstance(name, str):
-            raise FDLScriptError(f"FDL.expressionDatabase entry {i} must be a file name", path)
-        db_path = (base / name).resolve()
-        if not db_path.is_file():
-            raise FDLScriptError(f"FDL.expressionDatabase: file not found: {name}", path)
-        db_paths.append(db_path)
+    db_paths = _file_list(table, "expressionDatabase", base, path)
+    tables = discovered_tables(path) + _file_list(table, "tables", base, path)
     if expression_names is None:
-        expression_names = set(ExpressionDatabase.load(db_paths).names())
+        expression_names = set(expression_database(db_paths, tables).names())
 
     sound = _file_field(table, "speakSound", base, path)
     text = _file_field(table, "speakText", base, path)
@@ -179,6 +187,8 @@ def load_scene(path: str | os.PathLike, expression_names: set[str] | None = None
     eyes = parse_eyes(raw, where) if raw is not None else []
     raw, where = _storyboard(_file_field(table, "visemeScript", base, path), main, path, "Sentence")
     visemes = parse_visemes(raw, viseme_number, where) if raw is not None else None
+    raw, where = _storyboard(_file_field(table, "headScript", base, path), main, path, "head")
+    gestures = parse_head(raw, where) if raw is not None else []
 
     blending = table.get("blending", "coarticulation")
     if blending not in BLENDINGS:
@@ -195,4 +205,35 @@ def load_scene(path: str | os.PathLike, expression_names: set[str] | None = None
         output_path = output_path.with_name(output_path.name + ".fap")
     return Scene(path=path, output=output_path, fps=fps, seed=_number_field(table, "seed", path, 0, int),
                  speech=Speech(sound, text) if sound else None, expressions=expressions, eyes=eyes,
-                 visemes=visemes, blending=blending, head=head, databases=db_paths)
+                 visemes=visemes, blending=blending, head=head, databases=db_paths, gestures=gestures,
+                 look=_look(table, path), tables=tables)
+
+
+def _file_list(table: dict, name: str, base: Path, path: Path) -> list[Path]:
+    """A field naming one file or a list of files, each of which must exist."""
+    names = table.get(name) or []
+    if isinstance(names, str):
+        names = [names]
+    if not isinstance(names, list):
+        raise FDLScriptError(f"FDL.{name} must be a file name or a list of file names", path)
+    found = []
+    for i, item in enumerate(names, 1):
+        if not isinstance(item, str):
+            raise FDLScriptError(f"FDL.{name} entry {i} must be a file name", path)
+        target = (base / item).resolve()
+        if not target.is_file():
+            raise FDLScriptError(f"FDL.{name}: file not found: {item}", path)
+        found.append(target)
+    return found
+
+
+def _look(table: dict, path: Path) -> Look:
+    """The look controls the FDL table sets, each a number in its range."""
+    changes = {}
+    for name, (attr, _lo, _hi) in LOOK_FIELDS.items():
+        if name in table:
+            changes[attr] = _number_field(table, name, path, None)
+    try:
+        return Look().with_(**changes)
+    except FDLInputError as exc:
+        raise FDLScriptError(f"FDL.{exc.message}", path) from None

@@ -4,15 +4,20 @@ One-way flow: FDL -> Lip-Sync / Facial Expression / Eye Behaviour modules -> Tra
 synchronisation -> FAP stream. The scene lasts as long as its longest part (the speech recording,
 a storyboard or the viseme script). Durations are frames at the scene's frame rate; asking for
 another frame rate resamples the finished stream so timing in seconds (and sync with the audio)
-is kept.
+is kept. Each module's random stream comes from the scene seed and the module's name
+(:mod:`.seeds`), so adding or removing a storyboard changes nothing in the others. The look
+controls (:class:`.look.Look`) come from the scene and may be overridden per render.
 """
 
 from __future__ import annotations
 
 import os
 
-from .expressions import ExpressionDatabase, ExpressionModule
+from . import seeds
+from .expressions import ExpressionModule
+from .faps import MOUTH, columns
 from .fdl import Scene, load_scene
+from .look import Look, expression_database, shaped, viseme_table
 from .stream import FapStream
 from .sync import synchronise
 from .track import FapModule
@@ -20,18 +25,19 @@ from .track import FapModule
 
 def mouth_module(scene: Scene) -> FapModule | None:
     """The Lip-Sync module for speech, or a viseme script's mouth, or None."""
+    table = viseme_table(scene.tables) if scene.tables else None
     if scene.speech is not None:
         from .lipsync import LipSyncModule
 
-        return LipSyncModule(scene.speech.sound, scene.speech.text, blending=scene.blending)
+        return LipSyncModule(scene.speech.sound, scene.speech.text, blending=scene.blending, table=table)
     if scene.visemes:
         if scene.blending == "linear":
             from .visemes import VisemeModule
 
-            return VisemeModule(scene.visemes)
+            return VisemeModule(scene.visemes, table)
         from .lipsync import CoarticulationModule
 
-        return CoarticulationModule(scene.visemes)
+        return CoarticulationModule(scene.visemes, table)
     return None
 
 
@@ -43,23 +49,43 @@ def eye_module(scene: Scene) -> FapModule | None:
     return EyeModule(scene.eyes, talking=scene.speech is not None or bool(scene.visemes))
 
 
-def render_scene(scene: Scene, fps: float | None = None, seed: int | None = None) -> FapStream:
-    """The synchronised FAP stream of a loaded scene."""
-    seed = scene.seed if seed is None else int(seed)
-    rate = scene.fps
-    expression = ExpressionModule(scene.expressions, ExpressionDatabase.load(scene.databases)) \
+def head_module(scene: Scene) -> FapModule | None:
+    if not scene.gestures:
+        return None
+    from .gestures import HeadModule
+
+    return HeadModule(scene.gestures)
+
+
+def scene_modules(scene: Scene) -> dict[str, FapModule]:
+    """The scene's modules by name (the names synchronisation and :mod:`.seeds` know them by)."""
+    expression = ExpressionModule(scene.expressions, expression_database(scene.databases, scene.tables)) \
         if scene.expressions else None
-    modules = {"expression": expression, "mouth": mouth_module(scene), "eyes": eye_module(scene)}
-    active = {k: m for k, m in modules.items() if m is not None}
+    modules = {seeds.EXPRESSION: expression, seeds.MOUTH: mouth_module(scene), seeds.EYES: eye_module(scene),
+               seeds.HEAD: head_module(scene)}
+    return {k: m for k, m in modules.items() if m is not None}
+
+
+def render_scene(scene: Scene, fps: float | None = None, seed: int | None = None,
+                 look: Look | None = None) -> FapStream:
+    """The synchronised FAP stream of a loaded scene; ``look`` replaces the scene's look controls."""
+    seed = scene.seed if seed is None else int(seed)
+    look = scene.look if look is None else look
+    rate = scene.fps
+    active = scene_modules(scene)
     n_frames = max([m.n_frames(rate) for m in active.values()] or [0])
-    tracks = {k: m.render(n_frames, rate, seed + i) for i, (k, m) in enumerate(active.items())}
-    stream = synchronise(n_frames, rate, idle_head=scene.head != "none", seed=seed,
-                         name=scene.output.name, **tracks)
+    tracks = {k: m.render(n_frames, rate, seeds.module_seed(seed, k)) for k, m in active.items()}
+    sigma = look.smoothing * rate
+    tracks[seeds.MOUTH] = shaped(tracks.get(seeds.MOUTH), look.viseme_gain, sigma, columns(MOUTH))
+    tracks[seeds.EXPRESSION] = shaped(tracks.get(seeds.EXPRESSION), look.expression_gain, sigma)
+    stream = synchronise(n_frames, rate, idle_head=scene.head != "none", seed=seed, name=scene.output.name,
+                         viseme_share=look.viseme_share, **tracks)
     if fps is not None and abs(fps - rate) > 1e-9:
         stream = stream.resample(fps)
     return stream
 
 
-def run_fdl(path: str | os.PathLike, fps: float | None = None, seed: int | None = None) -> FapStream:
+def run_fdl(path: str | os.PathLike, fps: float | None = None, seed: int | None = None,
+            look: Look | None = None) -> FapStream:
     """Load the FDL scene at ``path`` and render it."""
-    return render_scene(load_scene(path), fps=fps, seed=seed)
+    return render_scene(load_scene(path), fps=fps, seed=seed, look=look)

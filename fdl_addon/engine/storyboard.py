@@ -175,3 +175,65 @@ def parse_eyes(raw, path, where="eyes") -> list[EyeEntry]:
         fields["params"] = tuple(fields["params"])
         entries.append(EyeEntry(name, index=i, **fields))
     return entries
+
+
+@dataclass(frozen=True)
+class HeadEntry:
+    """One head gesture of a head storyboard (``headScript`` or an inline ``head = {...}``).
+
+    ``nod``/``shake``: ``degrees`` peak to peak, frames. ``tilt``: ``direction`` "left"/"right" (the
+    face's own side), ``degrees`` of roll, frames. ``turn``: a gaze ``direction``, ``degrees``,
+    frames. ``still`` (no idle motion) and ``idle`` (the Perlin motion): frames only.
+    """
+
+    gesture: str
+    frames: int
+    index: int = 0
+    degrees: float | None = None
+    direction: str | None = None
+
+
+# gesture -> argument kinds after the name; the last is always the duration in frames.
+HEAD_SIGNATURES: dict[str, tuple[str, ...]] = {
+    "nod": ("degrees", "frames"),
+    "shake": ("degrees", "frames"),
+    "tilt": ("side", "degrees", "frames"),
+    "turn": ("direction", "degrees", "frames"),
+    "still": ("frames",),
+    "idle": ("frames",),
+}
+
+TILT_SIDES = ("left", "right")
+TURN_DIRECTIONS = tuple(d for d in DIRECTIONS if d != "center")
+#: Largest head gesture, degrees (peak to peak for nods and shakes, the angle for tilts and turns).
+MAX_HEAD_DEGREES = 60.0
+
+
+def parse_head(raw, path, where="head") -> list[HeadEntry]:
+    """A head storyboard; each gesture's arguments are checked against :data:`HEAD_SIGNATURES`."""
+    entries = []
+    for i, item in enumerate(_entry_list(raw, where, path), 1):
+        name, args = item[0], item[1:]
+        kinds = HEAD_SIGNATURES.get(name)
+        if kinds is None:
+            raise _fail(where, i, f"unknown head gesture {name!r} (known: {', '.join(HEAD_SIGNATURES)})", path)
+        if len(args) != len(kinds):
+            raise _fail(where, i, f"{name} takes {len(kinds)} arguments ({', '.join(kinds)}), got {len(args)}",
+                        path)
+        fields: dict = {}
+        for kind, value in zip(kinds, args, strict=True):
+            if kind == "degrees":
+                degrees = _number(value, where, i, "degrees", path)
+                if not 0.0 <= degrees <= MAX_HEAD_DEGREES:
+                    raise _fail(where, i, f"degrees must be 0..{MAX_HEAD_DEGREES:g}, got {degrees:g}", path)
+                fields["degrees"] = degrees
+            elif kind in ("side", "direction"):
+                allowed = TILT_SIDES if kind == "side" else TURN_DIRECTIONS
+                if value not in allowed:
+                    raise _fail(where, i, f"{name} direction must be one of {', '.join(allowed)}, got {value!r}",
+                                path)
+                fields["direction"] = value
+            else:
+                fields["frames"] = check_frames(value, where, i, path)
+        entries.append(HeadEntry(name, index=i, **fields))
+    return entries

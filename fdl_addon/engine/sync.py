@@ -10,6 +10,10 @@ The paper's three conflict rules, made continuous by the Tracks' weights:
    the lids from wherever they are (a blink must shut the eye whatever the blend says).
 3. Head: where an eye behaviour moves the head its FAPs are kept; elsewhere Perlin noise gives
    subtle idle motion (on top of any head pose an expression holds), cross-faded by the weight.
+   A head storyboard's gesture wins over the idle noise (its weight fades the noise out) and adds
+   to the eye behaviour's head motion.
+4. Eyes hold their target (the vestibulo-ocular reflex): where the eye module drives the eyes, the
+   eye FAPs counter-rotate whatever head motion the eye module did not plan itself.
 
 A FAP driven by a single module passes through unchanged; other FAPs driven by several modules
 add up. Finally a Track's ``override`` pins FAPs to its own values (the lips at a p/b/m closure).
@@ -19,8 +23,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .faps import EYELIDS, HEAD, MOUTH, NUM_FAPS, columns
+from .eyes.vor import counter_rotate
+from .faps import EYEBALLS, EYELIDS, HEAD, MOUTH, NUM_FAPS, columns
 from .noise import head_motion
+from .seeds import IDLE, module_seed
 from .stream import FapStream
 from .track import Track
 
@@ -33,6 +39,8 @@ CLOSED_LIDS = {19: 870.0, 20: 870.0, 21: 154.0, 22: 154.0}
 _MOUTH = columns(MOUTH)
 _LIDS = columns(EYELIDS)
 _HEAD = columns(HEAD)
+_EYE_YAW = columns(EYEBALLS[:2])
+_EYE_PITCH = columns(EYEBALLS[2:])
 
 
 def _blend(a: np.ndarray, wa: np.ndarray, b: np.ndarray, wb: np.ndarray, share_b: float) -> np.ndarray:
@@ -43,14 +51,21 @@ def _blend(a: np.ndarray, wa: np.ndarray, b: np.ndarray, wb: np.ndarray, share_b
 
 
 def synchronise(n_frames: int, fps: float, *, expression: Track | None = None, mouth: Track | None = None,
-                eyes: Track | None = None, idle_head: bool = True, seed: int = 0, name: str = "fdl") -> FapStream:
-    """Merge the Tracks (each fitted to ``n_frames``) into the scene's FAP stream."""
-    tracks = [t.fitted(n_frames) if t is not None else Track.empty(n_frames) for t in (expression, mouth, eyes)]
-    e, v, y = tracks
-    values = e.values + v.values + y.values          # FAPs no rule covers simply add up
+                eyes: Track | None = None, head: Track | None = None, idle_head: bool = True, seed: int = 0,
+                name: str = "fdl", viseme_share: float = VISEME_SHARE, start: int = 0) -> FapStream:
+    """Merge the Tracks (each fitted to ``n_frames``) into the scene's FAP stream.
+
+    ``seed`` is the scene seed (the idle noise draws its own stream from it); ``viseme_share`` is
+    the speech's share of the mouth while speaking; ``start`` is the first frame's number on the
+    idle noise's timeline (a streaming engine synchronises chunk by chunk).
+    """
+    tracks = [t.fitted(n_frames) if t is not None else Track.empty(n_frames)
+              for t in (expression, mouth, eyes, head)]
+    e, v, y, g = tracks
+    values = e.values + v.values + y.values + g.values      # FAPs no rule covers simply add up
 
     values[:, _MOUTH] = _blend(e.values[:, _MOUTH], e.weight[:, _MOUTH], v.values[:, _MOUTH],
-                               v.weight[:, _MOUTH], VISEME_SHARE) + y.values[:, _MOUTH]
+                               v.weight[:, _MOUTH], viseme_share) + y.values[:, _MOUTH]
 
     # Eyelids: the eyes are "b" with a 25 % share; the expression keeps 75 %.
     lids = _blend(e.values[:, _LIDS], e.weight[:, _LIDS], y.values[:, _LIDS], y.weight[:, _LIDS], EYES_SHARE)
@@ -68,12 +83,26 @@ def synchronise(n_frames: int, fps: float, *, expression: Track | None = None, m
     base = e.values[:, _HEAD] + v.values[:, _HEAD]
     if idle_head:
         speaking = v.weight[:, _MOUTH].max(axis=1) if v.weight.size else None
-        noise = head_motion(n_frames, fps, seed, activity=speaking)
-        base = base + np.stack([noise[n] for n in HEAD], axis=1)
+        noise = head_motion(n_frames, fps, module_seed(seed, IDLE), activity=speaking, start=start)
+        free = 1.0 - np.clip(g.weight[:, _HEAD], 0.0, 1.0)
+        base = base + np.stack([noise[n] for n in HEAD], axis=1) * free
     w = np.clip(y.weight[:, _HEAD], 0.0, 1.0)
-    values[:, _HEAD] = base * (1.0 - w) + (y.values[:, _HEAD] + e.values[:, _HEAD]) * w
+    values[:, _HEAD] = base * (1.0 - w) + (y.values[:, _HEAD] + e.values[:, _HEAD]) * w + g.values[:, _HEAD]
+    _hold_gaze(values, y)
 
     used = np.any(np.abs(values) >= 0.5, axis=0)      # FAPs that are non-zero once rounded
     used[:2] = False
     mask = np.broadcast_to(used, (n_frames, NUM_FAPS)).copy()
     return FapStream(values * used, mask, fps, name)
+
+
+def _hold_gaze(values: np.ndarray, eyes: Track) -> None:
+    """Counter-rotate the eye FAPs in ``values`` for the head motion the eye Track did not plan."""
+    driven = np.clip(eyes.weight[:, _EYE_YAW[0]], 0.0, 1.0)
+    if not driven.any():
+        return
+    planned, actual = eyes.values[:, _HEAD], values[:, _HEAD]
+    for yaw_col, pitch_col in zip(_EYE_YAW, _EYE_PITCH, strict=True):
+        yaw, pitch = counter_rotate(eyes.values[:, yaw_col], eyes.values[:, pitch_col], planned, actual)
+        values[:, yaw_col] += driven * (yaw - eyes.values[:, yaw_col])
+        values[:, pitch_col] += driven * (pitch - eyes.values[:, pitch_col])

@@ -8,7 +8,10 @@
 - expressions: each new one cross-fades from the current face, and after its frames the face
   relaxes to neutral (or to the next entry of the same snippet);
 - synchronisation with the scene rules (:func:`~fdl_addon.engine.sync.synchronise`), blinks from
-  the eye model, and idle Perlin head motion evaluated on the stream's own continuous timeline.
+  the eye model, and idle Perlin head motion evaluated on the stream's own continuous timeline;
+  the eyes counter-rotate that motion to hold their target, as in the offline engine;
+- random streams seeded per module from the seed and the module's name (:mod:`..seeds`), the
+  same streams the offline engine draws for the same modules.
 
 Threading: one producer calls :meth:`~StreamingEngine.submit` (from any thread), one consumer calls
 :meth:`~StreamingEngine.render` / :meth:`~StreamingEngine.tick`; :attr:`~StreamingEngine.last_frame`
@@ -29,7 +32,7 @@ import numpy as np
 from ..errors import FDLScriptError
 from ..expressions import TRANSITION_SECONDS, ExpressionDatabase, smoothstep
 from ..faps import EYEBALLS, EYELIDS, HEAD, NUM_FAPS, columns
-from ..noise import head_motion
+from ..seeds import EYES, module_seed
 from ..storyboard import ExpressionEntry, EyeEntry
 from ..stream import FapStream
 from ..sync import synchronise
@@ -40,8 +43,6 @@ _ALWAYS = columns(EYELIDS + EYEBALLS)          # the eye model drives these on e
 
 #: Eye behaviours that keep running after their frames instead of handing back to ``default``.
 HOLDING = ("pursuit", "lookTo", "default")
-
-#: Frames of idle head noise computed at a time (the noise function starts at frame 0).
 
 
 @dataclass(frozen=True)
@@ -124,7 +125,7 @@ class StreamingEngine:
         self.database = database or ExpressionDatabase.load()
         mode = "talking" if talking else "listening"
         self.idle = idle or EyeEntry("default", 250, mode=mode, params=(0.41 if talking else 0.75,))
-        self._eyes = EyeGenerator(self.fps, self.seed + 2, talking)
+        self._eyes = EyeGenerator(self.fps, module_seed(self.seed, EYES), talking)
         self._eye_queue: deque[EyeEntry] = deque()
         self._eye_end: int | None = 0          # frame where the current eye entry runs out
         self._eye_started = False
@@ -249,12 +250,9 @@ class StreamingEngine:
     def _chunk(self, n: int) -> np.ndarray:
         eyes = self._eyes.extend(n)
         expression = self._expr.render(self.frame, n)
-        stream = synchronise(n, self.fps, expression=expression, eyes=eyes.to_track(), idle_head=False,
-                             seed=self.seed)
+        stream = synchronise(n, self.fps, expression=expression, eyes=eyes.to_track(), idle_head=self.idle_head,
+                             seed=self.seed, start=self.frame)
         values = stream.values
-        if self.idle_head:
-            free = 1.0 - np.clip(eyes.head_weight, 0.0, 1.0)       # where the eyes do not move the head
-            values[:, _HEAD] += self._idle_head(self.frame, n) * free[:, None]
         last = FapFrame(self.frame + n - 1, (self.frame + n - 1) / self.fps, values[-1].copy(),
                         self._mask(values[-1:])[0])
         if self._record:
@@ -263,11 +261,6 @@ class StreamingEngine:
         with self._lock:
             self._last = last
         return values
-
-    def _idle_head(self, start: int, n: int) -> np.ndarray:
-        """Idle head FAPs 48-50 for frames ``start .. start + n`` of the continuous noise."""
-        noise = head_motion(n, self.fps, self.seed, start=start)
-        return np.stack([noise[k] for k in HEAD], axis=1)
 
     def _mask(self, values: np.ndarray) -> np.ndarray:
         mask = np.abs(values) >= 0.5

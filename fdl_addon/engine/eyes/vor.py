@@ -1,0 +1,63 @@
+"""The vestibulo-ocular reflex: eyes that counter-rotate head motion to hold their target.
+
+The eye module plans each frame's eye angles for the head it planned itself (eyes = gaze - head).
+When the head actually does something else (a nod, a shake, a tilt, idle drift), the eyes turn so
+that the line of sight stays where the eye module put it. Rotations compose as the Blender layer
+bends the head and eye bones, ``R = Ry(yaw) Rx(pitch) Rz(roll)`` in MPEG-4 face axes (pitch + down,
+yaw + the face's left, roll + toward its right), so a head roll swings an off-centre gaze around
+the line of sight as it does on a rig.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..faps import AU_RADIANS
+
+#: Eye-in-head angle the reflex may reach, degrees per axis (the comfortable oculomotor range; a
+#: behaviour that already asks for more keeps what it asked) [J].
+EYE_RANGE = 40.0
+
+
+def _rx(a):
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2)
+
+
+def _ry(a):
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
+
+
+def _rz(a):
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
+
+
+def head_matrix(head_au: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) head rotations from FAPs 48-50 (pitch, yaw, roll) in AU, shape (n, 3)."""
+    pitch, yaw, roll = (np.asarray(head_au, float) * AU_RADIANS).T
+    return _ry(yaw) @ _rx(pitch) @ _rz(roll)
+
+
+def sight_line(eye_yaw: np.ndarray, eye_pitch: np.ndarray) -> np.ndarray:
+    """(n, 3) unit line of sight in head axes of an eye turned by yaw and pitch (AU)."""
+    y, p = np.asarray(eye_yaw, float) * AU_RADIANS, np.asarray(eye_pitch, float) * AU_RADIANS
+    return np.stack([np.cos(p) * np.sin(y), -np.sin(p), np.cos(p) * np.cos(y)], axis=1)
+
+
+def counter_rotate(eye_yaw: np.ndarray, eye_pitch: np.ndarray, planned_head: np.ndarray,
+                   actual_head: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eye yaw and pitch (AU) that keep the gaze of ``eye_yaw``/``eye_pitch`` under ``planned_head``
+    when the head is at ``actual_head`` (both (n, 3) FAPs 48-50), within :data:`EYE_RANGE`."""
+    world = np.einsum("nij,nj->ni", head_matrix(planned_head), sight_line(eye_yaw, eye_pitch))
+    local = np.einsum("nji,nj->ni", head_matrix(actual_head), world)        # R_actual^T world
+    yaw = np.arctan2(local[:, 0], local[:, 2]) / AU_RADIANS
+    pitch = np.arcsin(np.clip(-local[:, 1], -1.0, 1.0)) / AU_RADIANS
+    limit = np.radians(EYE_RANGE) / AU_RADIANS
+    yaw_lim = np.maximum(limit, np.abs(eye_yaw))
+    pitch_lim = np.maximum(limit, np.abs(eye_pitch))
+    return np.clip(yaw, -yaw_lim, yaw_lim), np.clip(pitch, -pitch_lim, pitch_lim)
