@@ -28,10 +28,12 @@ def _positive(text: str) -> float:
 def cmd_run(args) -> int:
     from .fapfile import write_fap
     from .fdl import load_scene
+    from .look import LOOK_FIELDS
     from .scene import render_scene
 
     scene = load_scene(args.fdl)
-    stream = render_scene(scene, fps=args.fps, seed=args.seed)
+    look = scene.look.with_(**{attr: getattr(args, attr) for attr, _lo, _hi in LOOK_FIELDS.values()})
+    stream = render_scene(scene, fps=args.fps, seed=args.seed, look=look)
     out = Path(args.output) if args.output else scene.output
     if out.is_dir():
         raise FDLInputError("output is a directory; give a file name", out)
@@ -75,6 +77,15 @@ def cmd_info(args) -> int:
     return EXIT_OK
 
 
+def _add_look_options(parser: argparse.ArgumentParser) -> None:
+    """``--viseme-gain`` and the other look controls, one per FDL field of the same meaning."""
+    from .look import LOOK_FIELDS
+
+    for name, (attr, lo, hi) in LOOK_FIELDS.items():
+        parser.add_argument("--" + attr.replace("_", "-"), dest=attr, type=float, metavar="X",
+                            help=f"override FDL.{name} ({lo:g}..{hi:g})")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m fdl_addon.engine",
                                      description="FDL facial animation engine: FDL scenes to MPEG-4 FAP files.")
@@ -84,6 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("-o", "--output", help="output .fap (default: the FDL's output field, beside the FDL)")
     run.add_argument("--fps", type=_positive, help="frame rate of the output (default: the scene's, 25)")
     run.add_argument("--seed", type=int, help="random seed (default: the scene's, 0)")
+    _add_look_options(run)
     run.set_defaults(func=cmd_run)
     info = sub.add_parser("info", help="describe a .fap file")
     info.add_argument("fap")

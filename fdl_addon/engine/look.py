@@ -63,16 +63,17 @@ def shaped(track: Track | None, gain: float, sigma_frames: float, columns=None) 
     if track is None or (gain == 1.0 and sigma_frames <= 0.0):
         return track
     cols = slice(None) if columns is None else list(columns)
-    values = track.values.copy()
+    values, weight = track.values.copy(), track.weight.copy()
     original = track.values[:, cols]
     part = original * gain
     if sigma_frames > 0.0:
         part = _gaussian(part, sigma_frames)
+        weight[:, cols] = _gaussian(weight[:, cols], sigma_frames)   # its fades in and out soften too
     if track.override is not None:
         pinned = np.clip(track.override[:, cols], 0.0, 1.0)
         part += pinned * (original - part)
     values[:, cols] = part
-    return Track(values, track.weight, track.blink, track.override)
+    return Track(values, weight, track.blink, track.override)
 
 
 def _gaussian(values: np.ndarray, sigma: float) -> np.ndarray:
