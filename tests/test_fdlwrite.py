@@ -11,13 +11,22 @@ from fdl_addon.engine import luasource
 from fdl_addon.engine.errors import FDLScriptError
 from fdl_addon.engine.fdl import load_scene
 from fdl_addon.engine.fdlsave import save_storyboards
-from fdl_addon.engine.fdlwrite import format_expressions, format_eyes, format_visemes, lua_string
+from fdl_addon.engine.fdlwrite import (
+    format_expressions,
+    format_eyes,
+    format_head,
+    format_scene,
+    format_visemes,
+    lua_string,
+)
 from fdl_addon.engine.sandbox import Sandbox
 from fdl_addon.engine.storyboard import (
     ExpressionEntry,
     EyeEntry,
+    HeadEntry,
     parse_expressions,
     parse_eyes,
+    parse_head,
     parse_visemes,
 )
 from fdl_addon.engine.visemes import viseme_number
@@ -172,3 +181,72 @@ def test_each_storyboard_is_saved_its_own_way_and_unchanged_ones_are_not_touched
     again = load_scene(main)
     assert [e.frames for e in again.eyes] == [e.frames + 1 for e in scene.eyes]
     assert [(e.name, e.frames) for e in again.expressions] == [("joy", 9)]
+
+
+# -- the head storyboard -----------------------------------------------------------------------
+HEAD = [HeadEntry("nod", 50, degrees=10.0), HeadEntry("shake", 40, degrees=15.5),
+        HeadEntry("tilt", 30, degrees=8.0, direction="left"), HeadEntry("turn", 25, degrees=12.0, direction="upright"),
+        HeadEntry("still", 20), HeadEntry("idle", 10)]
+
+
+def test_every_head_gesture_round_trips_through_lua():
+    entries = [replace(e, index=i) for i, e in enumerate(HEAD, 1)]
+    text = format_head(entries)
+    assert '{"tilt", "left", 8.0, 30},' in text and '{"still", 20},' in text
+    assert parse_head(_run(text).get("head"), "x") == entries
+
+
+def test_head_edits_are_appended_inline_then_replaced_in_place(tmp_path):
+    main = tmp_path / "h.fdl"
+    main.write_text('-- keep me\nFDL = { head = "default", visemeGain = 0.8 }\neyes = { {"ironic", 0.5, 10} }\n')
+    result = save_storyboards(main, head=HEAD[:2])
+    assert result.changed == [main.resolve()] and not result.created
+    text = main.read_text()
+    assert text.startswith('-- keep me\nFDL = { head = "default", visemeGain = 0.8 }\neyes = ')
+    scene = load_scene(main)
+    assert [(e.gesture, e.degrees) for e in scene.gestures] == [("nod", 10.0), ("shake", 15.5)]
+    assert scene.look.viseme_gain == 0.8 and [e.behaviour for e in scene.eyes] == ["ironic"]
+    save_storyboards(main, head=[HeadEntry("still", 5)])
+    assert main.read_text().count("head = {") == 1
+    assert [(e.gesture, e.frames) for e in load_scene(main).gestures] == [("still", 5)]
+
+
+def test_a_head_script_file_is_edited_in_place_or_replaced_beside_when_computed(tmp_path):
+    (tmp_path / "head.sb").write_text('-- my gestures\nhead = { {"nod", 5, 20} }\n')
+    main = tmp_path / "m.fdl"
+    main.write_text('FDL = { headScript = "head.sb" }\n')
+    result = save_storyboards(main, head=HEAD[2:4])
+    assert result.changed == [(tmp_path / "head.sb").resolve()]
+    assert (tmp_path / "head.sb").read_text().startswith("-- my gestures\nhead = {")
+    (tmp_path / "head.sb").write_text('head = {}\nfor i = 1, 3 do head[i] = {"nod", i, 10} end\n')
+    result = save_storyboards(main, head=[HeadEntry("shake", 12, degrees=4.0)])
+    assert result.created == [(tmp_path / "head_edited.sb").resolve()]
+    assert 'headScript = "head_edited.sb"' in main.read_text()
+    assert [(e.gesture, e.degrees) for e in load_scene(main).gestures] == [("shake", 4.0)]
+
+
+def test_a_whole_new_main_file_keeps_the_head_storyboard_and_the_look(tmp_path):
+    (tmp_path / "mine.json").write_text('{"visemes": {"a": {"open_jaw": 100}}}')
+    (tmp_path / "tables.json").write_text('{"expressions": {"calm": {"raise_l_i_eyebrow": 10}}}')
+    main = tmp_path / "computed.fdl"
+    main.write_text('local g = 0.5\nFDL = { expressionGain = g * 3, smoothing = 0.04, tables = "mine.json" }\n'
+                    'head = {{"tilt", "right", 5, 30}}\nexpressions = {{"calm", 30}}\n')
+    scene = load_scene(main)
+    where = tmp_path / "computed_edited.fdl"
+    where.write_text(format_scene(scene, where))
+    again = load_scene(where)
+    assert [(e.gesture, e.direction, e.degrees) for e in again.gestures] == [("tilt", "right", 5.0)]
+    assert again.look == scene.look and again.look.expression_gain == 1.5 and again.look.smoothing == 0.04
+    assert again.tables == scene.tables == [(tmp_path / "tables.json").resolve(), (tmp_path / "mine.json").resolve()]
+    assert where.read_text().count("tables.json") == 0                  # found beside it, not named
+
+
+def test_invalid_head_edits_write_nothing(tmp_path):
+    main = tmp_path / "m.fdl"
+    main.write_text('head = { {"nod", 5, 20} }\n')
+    before = main.read_bytes()
+    with pytest.raises(FDLScriptError, match=r"head entry 1: degrees must be 0..60"):
+        save_storyboards(main, head=[HeadEntry("nod", 5, degrees=75.0)])
+    with pytest.raises(FDLScriptError, match=r"head entry 2: incomplete"):
+        save_storyboards(main, head=[HeadEntry("still", 4), HeadEntry("tilt", 5, degrees=3.0)])
+    assert main.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["m.fdl"]

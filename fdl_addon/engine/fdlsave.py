@@ -1,11 +1,11 @@
 """Saving edited storyboards into a scene's own FDL files, keeping the user's Lua code.
 
-:func:`save_storyboards` puts edited expression and eye storyboards back, for each storyboard
-in this order:
+:func:`save_storyboards` puts edited expression, eye and head storyboards back, for each
+storyboard in this order:
 
 1. replace its ``name = {...}`` table in the file that defines it (the ``expressionScript`` /
-   ``eyesScript`` file, or the main file for inline storyboards), leaving every other line as it
-   was;
+   ``eyesScript`` / ``headScript`` file, or the main file for inline storyboards), leaving every
+   other line as it was;
 2. when that table is computed (loops appending to it, helper functions) or missing, write the
    storyboard to a new file beside it and point the main file's ``FDL`` field at that file;
 3. when the main file's ``FDL`` table is computed too, write a new main file beside it that holds
@@ -27,18 +27,19 @@ from . import luasource
 from .errors import FDLInputError, FDLScriptError
 from .fapfile import write_atomic
 from .fdlwrite import (
+    FORMATTERS,
     GLOBALS,
     INDENT,
+    SCENE_ATTRS,
     expression_row,
     eye_row,
-    format_expressions,
-    format_eyes,
     format_scene,
     format_storyboard_file,
     format_table,
+    head_row,
     lua_string,
 )
-from .storyboard import ExpressionEntry, EyeEntry
+from .storyboard import ExpressionEntry, EyeEntry, HeadEntry
 
 
 @dataclass
@@ -120,7 +121,7 @@ def _replace_or_append(source: str, name: str, statement: str) -> str:
 
 
 def save_storyboards(scene_path: str | os.PathLike, expressions: Sequence[ExpressionEntry] | None = None,
-                     eyes: Sequence[EyeEntry] | None = None) -> SaveResult:
+                     eyes: Sequence[EyeEntry] | None = None, head: Sequence[HeadEntry] | None = None) -> SaveResult:
     """Save edited storyboards into the scene at ``scene_path`` (None leaves one unchanged).
 
     Returns where the result lives; raises :class:`FDLInputError` when the scene does not load
@@ -130,17 +131,16 @@ def save_storyboards(scene_path: str | os.PathLike, expressions: Sequence[Expres
 
     main = Path(scene_path).resolve()
     before = load_scene(main)
-    wanted = replace(before,
-                     expressions=_normalised(before.expressions if expressions is None else expressions),
-                     eyes=_normalised(before.eyes if eyes is None else eyes))
+    given = {"expressions": expressions, "eyes": eyes, "head": head}
+    expected = replace(before, **{a: _normalised(getattr(before, a)) for a in SCENE_ATTRS.values()})
+    wanted = replace(expected, **{SCENE_ATTRS[n]: _normalised(e) for n, e in given.items() if e is not None})
     _check_entries(wanted, main)
-    edits = {name: getattr(wanted, name) for name, entries in (("expressions", expressions), ("eyes", eyes))
-             if entries is not None and getattr(wanted, name) != _normalised(getattr(before, name))}
+    edits = {name: getattr(wanted, SCENE_ATTRS[name]) for name, entries in given.items()
+             if entries is not None and getattr(wanted, SCENE_ATTRS[name]) != getattr(expected, SCENE_ATTRS[name])}
     result = SaveResult(main)
     done = _Transaction()
-    expected = replace(before, expressions=_normalised(before.expressions), eyes=_normalised(before.eyes))
     for name, entries in edits.items():
-        target = replace(expected, **{name: entries})
+        target = replace(expected, **{SCENE_ATTRS[name]: entries})
         for attempt in (_attempt_in_place, _attempt_beside):
             tx = _Transaction()
             try:
@@ -177,14 +177,14 @@ def _save_new_main(main: Path, wanted) -> SaveResult:
 
 def _check_entries(wanted, path: Path) -> None:
     """Validate the edited entries by formatting them and parsing them back, before any write."""
-    from .expressions import ExpressionDatabase
+    from .look import expression_database
     from .sandbox import Sandbox
-    from .storyboard import parse_expressions, parse_eyes
+    from .storyboard import parse_expressions, parse_eyes, parse_head
 
     label = f"edited storyboard of {path.name}"
     tables = []
     for name, entries, row in (("expressions", wanted.expressions, expression_row),
-                               ("eyes", wanted.eyes, eye_row)):
+                               ("eyes", wanted.eyes, eye_row), ("head", wanted.gestures, head_row)):
         rows = []
         for i, entry in enumerate(entries, 1):
             try:
@@ -195,13 +195,14 @@ def _check_entries(wanted, path: Path) -> None:
         tables.append(format_table(name, rows))
     sandbox = Sandbox()
     sandbox.run("\n".join(tables), label)
-    known = set(ExpressionDatabase.load(wanted.databases).names())
+    known = set(expression_database(wanted.databases, wanted.tables).names())
     parse_expressions(sandbox.get("expressions"), known, label)
     parse_eyes(sandbox.get("eyes"), label)
+    parse_head(sandbox.get("head"), label)
 
 
 def _statement(name: str, entries, newline: str) -> str:
-    return format_expressions(entries, newline) if name == "expressions" else format_eyes(entries, newline)
+    return FORMATTERS[name](entries, newline)
 
 
 def _attempt_in_place(main: Path, name: str, entries, tx) -> tuple[list, list] | None:
@@ -268,7 +269,8 @@ def _loads_as(main: Path, wanted) -> bool:
         got = load_scene(main)
     except FDLInputError:
         return False
-    return (_normalised(got.expressions) == wanted.expressions and _normalised(got.eyes) == wanted.eyes
-            and got.visemes == wanted.visemes and got.speech == wanted.speech and got.fps == wanted.fps
+    return (all(_normalised(getattr(got, a)) == getattr(wanted, a) for a in SCENE_ATTRS.values())
+            and got.look == wanted.look and got.tables == wanted.tables and got.visemes == wanted.visemes
+            and got.speech == wanted.speech and got.fps == wanted.fps
             and got.seed == wanted.seed and got.blending == wanted.blending and got.head == wanted.head
             and got.output == wanted.output and got.databases == wanted.databases)

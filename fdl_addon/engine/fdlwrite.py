@@ -1,6 +1,7 @@
-"""Storyboards as FDL (Lua) text: :func:`format_expressions`, :func:`format_eyes` and
-:func:`format_visemes` turn storyboard entries into Lua tables that :func:`.fdl.load_scene` reads
-back to equal entries; :func:`format_scene` writes a whole main FDL file for a loaded scene.
+"""Storyboards as FDL (Lua) text: :func:`format_expressions`, :func:`format_eyes`,
+:func:`format_head` and :func:`format_visemes` turn storyboard entries into Lua tables that
+:func:`.fdl.load_scene` reads back to equal entries; :func:`format_scene` writes a whole main FDL
+file for a loaded scene.
 Saving edited storyboards into a user's files is :mod:`.fdlsave`.
 """
 
@@ -11,10 +12,14 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from .storyboard import EYE_SIGNATURES, ExpressionEntry, EyeEntry, VisemeEntry
+from .look import LOOK_FIELDS, Look, discovered_tables
+from .storyboard import EYE_SIGNATURES, HEAD_SIGNATURES, ExpressionEntry, EyeEntry, HeadEntry, VisemeEntry
 
 #: The global each storyboard lives in, and the FDL field naming its own file.
-GLOBALS = {"expressions": "expressionScript", "eyes": "eyesScript", "Sentence": "visemeScript"}
+GLOBALS = {"expressions": "expressionScript", "eyes": "eyesScript", "head": "headScript",
+           "Sentence": "visemeScript"}
+#: The :class:`.fdl.Scene` attribute holding each editable storyboard.
+SCENE_ATTRS = {"expressions": "expressions", "eyes": "eyes", "head": "gestures"}
 INDENT = "  "
 
 
@@ -83,6 +88,22 @@ def eye_row(entry: EyeEntry) -> str:
     return _row(values)
 
 
+def head_row(entry: HeadEntry) -> str:
+    """One head gesture with its arguments in :data:`.storyboard.HEAD_SIGNATURES` order."""
+    kinds = HEAD_SIGNATURES.get(entry.gesture)
+    if kinds is None:
+        raise ValueError(f"unknown head gesture {entry.gesture!r}")
+    values: list = [entry.gesture]
+    for kind in kinds:
+        if kind == "degrees":
+            values.append(float(entry.degrees))
+        elif kind in ("side", "direction"):
+            values.append(entry.direction)
+        else:
+            values.append(int(entry.frames))
+    return _row(values)
+
+
 def viseme_row(entry: VisemeEntry) -> str:
     return _row([entry.name, int(entry.frames)])
 
@@ -103,18 +124,26 @@ def format_eyes(entries: Sequence[EyeEntry], newline: str = "\n") -> str:
     return format_table("eyes", [eye_row(e) for e in entries], newline)
 
 
+def format_head(entries: Sequence[HeadEntry], newline: str = "\n") -> str:
+    return format_table("head", [head_row(e) for e in entries], newline)
+
+
+#: Storyboard name -> its table formatter.
+FORMATTERS = {"expressions": format_expressions, "eyes": format_eyes, "head": format_head}
+
+
 def format_visemes(entries: Sequence[VisemeEntry], newline: str = "\n") -> str:
     return format_table("Sentence", [viseme_row(e) for e in entries], newline)
 
 
 def format_storyboard_file(expressions: Sequence[ExpressionEntry] | None = None,
-                           eyes: Sequence[EyeEntry] | None = None, comment: str | None = None) -> str:
+                           eyes: Sequence[EyeEntry] | None = None, comment: str | None = None,
+                           head: Sequence[HeadEntry] | None = None) -> str:
     """A whole storyboard file holding the given tables."""
     parts = [f"-- {line}" for line in (comment or "").splitlines()]
-    if expressions is not None:
-        parts.append(format_expressions(expressions))
-    if eyes is not None:
-        parts.append(format_eyes(eyes))
+    for name, entries in (("expressions", expressions), ("eyes", eyes), ("head", head)):
+        if entries is not None:
+            parts.append(FORMATTERS[name](entries))
     return "\n".join(parts) + "\n"
 
 
@@ -131,14 +160,22 @@ def format_scene(scene, where: Path) -> str:
         fields += [("speakSound", rel(scene.speech.sound)), ("speakText", rel(scene.speech.text))]
     fields += [("head", scene.head), ("output", rel(scene.output)), ("fps", scene.fps),
                ("seed", int(scene.seed)), ("blending", scene.blending)]
+    defaults = Look()
+    fields += [(name, getattr(scene.look, attr)) for name, (attr, _lo, _hi) in LOOK_FIELDS.items()
+               if getattr(scene.look, attr) != getattr(defaults, attr)]
     lines = ["-- Written by fdl_addon's storyboard editor from " + scene.path.name + ".", "FDL = {"]
     for key, value in fields:
         lines.append(f"{INDENT}{key} = {lua_value(value)},")
     if scene.databases:
         lines.append(f"{INDENT}expressionDatabase = {_row([rel(p) for p in scene.databases])},")
+    named = [p for p in scene.tables if p not in discovered_tables(where)]
+    if named:
+        lines.append(f"{INDENT}tables = {_row([rel(p) for p in named])},")
     lines.append("}")
     lines.append(format_expressions(scene.expressions))
     lines.append(format_eyes(scene.eyes))
+    if scene.gestures:
+        lines.append(format_head(scene.gestures))
     if scene.visemes is not None and scene.speech is None:
         lines.append(format_visemes(scene.visemes))
     return "\n".join(lines) + "\n"
