@@ -13,9 +13,10 @@ import importlib
 import bpy  # noqa: F401  (fails early and clearly outside Blender)
 
 #: Submodules with ``register()``/``unregister()``, in registration order (properties before the
-#: operators that use them, operators before the panels that draw them).
-MODULES: list[str] = ["props", "ops_scene", "ops_storyboard", "ops_pursuit", "storyboard_ui", "panels",
-                      "cli_command"]
+#: operators that use them, operators before the panels that draw them, a parent panel before its
+#: sub-panels).
+MODULES: list[str] = ["props", "head_items", "ops_scene", "ops_storyboard", "ops_pursuit", "panels",
+                      "storyboard_ui", "cli_command"]
 
 _loaded: list = []
 

@@ -1,5 +1,5 @@
-"""Storyboard editing operators: load the FDL scene's expression and eye storyboards into the UI
-lists, add / remove / reorder entries, and save them back to FDL files (then rebake).
+"""Storyboard editing operators: load the FDL scene's expression, eye and head storyboards into the
+UI lists, add / remove / reorder entries, and save them back to FDL files (then rebake).
 
 Saving goes through :func:`..engine.fdlsave.save_storyboards`, which keeps the user's Lua code
 where it can and otherwise writes a new file beside it; when it had to write a new main file the
@@ -11,11 +11,13 @@ from __future__ import annotations
 import bpy
 from bpy.props import EnumProperty
 
+from .head_items import head_to_items, items_to_head
 from .opsutil import FDLOperator, mapped_head_reason, scene_file_reason, scene_path, settings
 from .props import items_to_storyboard, storyboard_to_items
 
 LISTS = [("EXPRESSIONS", "Expressions", "The expression storyboard"),
-         ("EYES", "Eyes", "The eye storyboard")]
+         ("EYES", "Eyes", "The eye storyboard"),
+         ("HEAD", "Head", "The head storyboard (nods, shakes, tilts)")]
 
 
 def load_storyboards(context) -> None:
@@ -25,11 +27,18 @@ def load_storyboards(context) -> None:
     s = settings(context)
     scene = load_scene(scene_path(context))
     storyboard_to_items(s, scene.expressions, scene.eyes)
+    head_to_items(context.scene.fdl_head_storyboard, scene.gestures)
+    s.storyboard_dirty = False
     s.storyboard_path = s.fdl_path
 
 
-def _collection(s, which: str):
-    return (s.expressions, "expression_index") if which == "EXPRESSIONS" else (s.eyes, "eye_index")
+def _collection(context, which: str):
+    """The list ``which`` names: (owner, its entries, the owner's active-index property)."""
+    s = settings(context)
+    if which == "HEAD":
+        head = context.scene.fdl_head_storyboard
+        return head, head.items, "index"
+    return (s, s.expressions, "expression_index") if which == "EXPRESSIONS" else (s, s.eyes, "eye_index")
 
 
 def _loaded_reason(context) -> str | None:
@@ -54,7 +63,8 @@ class FDL_OT_storyboard_load(FDLOperator, bpy.types.Operator):
         def work():
             load_storyboards(context)
             s = settings(context)
-            return f"loaded {len(s.expressions)} expressions and {len(s.eyes)} eye behaviours"
+            return (f"loaded {len(s.expressions)} expressions, {len(s.eyes)} eye behaviours and "
+                    f"{len(context.scene.fdl_head_storyboard.items)} head gestures")
         return self.guarded(work)
 
 
@@ -77,7 +87,8 @@ class FDL_OT_storyboard_save(FDLOperator, bpy.types.Operator):
 
         def work():
             expressions, eyes = items_to_storyboard(s)
-            result = save_storyboards(scene_path(context), expressions=expressions, eyes=eyes)
+            result = save_storyboards(scene_path(context), expressions=expressions, eyes=eyes,
+                                      head=items_to_head(context.scene.fdl_head_storyboard))
             if result.main != scene_path(context).resolve():
                 s.fdl_path = str(result.main)
             s.storyboard_path = s.fdl_path
@@ -106,9 +117,8 @@ class FDL_OT_storyboard_add(FDLOperator, bpy.types.Operator):
         return _loaded_reason(context)
 
     def execute(self, context):
-        s = settings(context)
-        items, index_name = _collection(s, self.storyboard)
-        active = getattr(s, index_name)
+        owner, items, index_name = _collection(context, self.storyboard)
+        active = getattr(owner, index_name)
         item = items.add()
         if len(items) > 1 and 0 <= active < len(items) - 1:
             source = items[active]
@@ -116,10 +126,10 @@ class FDL_OT_storyboard_add(FDLOperator, bpy.types.Operator):
                 if not prop.is_readonly and prop.identifier != "rna_type":
                     setattr(item, prop.identifier, getattr(source, prop.identifier))
             items.move(len(items) - 1, active + 1)
-            setattr(s, index_name, active + 1)
+            setattr(owner, index_name, active + 1)
         else:
-            setattr(s, index_name, len(items) - 1)
-        s.storyboard_dirty = True
+            setattr(owner, index_name, len(items) - 1)
+        settings(context).storyboard_dirty = True
         return {"FINISHED"}
 
 
@@ -137,15 +147,14 @@ class FDL_OT_storyboard_remove(FDLOperator, bpy.types.Operator):
         return _loaded_reason(context) or _active_reason(context)
 
     def execute(self, context):
-        s = settings(context)
-        items, index_name = _collection(s, self.storyboard)
-        index = getattr(s, index_name)
+        owner, items, index_name = _collection(context, self.storyboard)
+        index = getattr(owner, index_name)
         if not 0 <= index < len(items):
             self.report({"ERROR"}, "No entry selected")
             return {"CANCELLED"}
         items.remove(index)
-        setattr(s, index_name, min(index, len(items) - 1) if len(items) else 0)
-        s.storyboard_dirty = True
+        setattr(owner, index_name, min(index, len(items) - 1) if len(items) else 0)
+        settings(context).storyboard_dirty = True
         return {"FINISHED"}
 
 
@@ -165,22 +174,21 @@ class FDL_OT_storyboard_move(FDLOperator, bpy.types.Operator):
         return _loaded_reason(context) or _active_reason(context)
 
     def execute(self, context):
-        s = settings(context)
-        items, index_name = _collection(s, self.storyboard)
-        index = getattr(s, index_name)
+        owner, items, index_name = _collection(context, self.storyboard)
+        index = getattr(owner, index_name)
         target = index - 1 if self.direction == "UP" else index + 1
         if not (0 <= index < len(items) and 0 <= target < len(items)):
             self.report({"WARNING"}, "The entry cannot move further")
             return {"CANCELLED"}
         items.move(index, target)
-        setattr(s, index_name, target)
-        s.storyboard_dirty = True
+        setattr(owner, index_name, target)
+        settings(context).storyboard_dirty = True
         return {"FINISHED"}
 
 
 def _active_reason(context) -> str | None:
     s = settings(context)
-    if not (len(s.expressions) or len(s.eyes)):
+    if not (len(s.expressions) or len(s.eyes) or len(context.scene.fdl_head_storyboard.items)):
         return "The storyboards are empty"
     return None
 

@@ -1,7 +1,8 @@
-"""Drawing the storyboards: UI lists of expression and eye entries, and the active entry's fields.
+"""Drawing the storyboards: UI lists of expression, eye and head entries, and the active entry's
+fields; the head storyboard has its own sub-panel under *Storyboards*.
 
-Each row shows an entry in FDL terms (``joy 40 x0.8``, ``lookTo left 15° head 20``); the box under
-a list edits the active entry, showing only the fields its behaviour takes.
+Each row shows an entry in FDL terms (``joy 40 x0.8``, ``lookTo left 15° head 20``, ``tilt left
+8°``); the box under a list edits the active entry, showing only the fields its behaviour takes.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from pathlib import Path
 
 import bpy
 
+from .head_items import describe_head, head_fields
 from .props import eye_fields
 
 
@@ -34,6 +36,17 @@ class FDL_UL_eyes(bpy.types.UIList):
     def draw_item(self, context, layout, data, item, icon, active_data, active_property, index=0, flt_flag=0):
         row = layout.row(align=True)
         row.label(text=f"{index + 1}. {describe_eye(item)}")
+        row.prop(item, "frames", text="", emboss=False)
+
+
+class FDL_UL_head(bpy.types.UIList):
+    """The head storyboard, in order"""
+
+    bl_idname = "FDL_UL_head"
+
+    def draw_item(self, context, layout, data, item, icon, active_data, active_property, index=0, flt_flag=0):
+        row = layout.row(align=True)
+        row.label(text=f"{index + 1}. {describe_head(item)}")
         row.prop(item, "frames", text="", emboss=False)
 
 
@@ -98,6 +111,38 @@ def draw_eyes(layout, settings) -> None:
                 box.prop(item, name)
 
 
+def draw_head(layout, storyboard) -> None:
+    row = layout.row()
+    row.template_list("FDL_UL_head", "", storyboard, "items", storyboard, "index", rows=4)
+    _list_buttons(row.column(align=True), "HEAD")
+    if 0 <= storyboard.index < len(storyboard.items):
+        item = storyboard.items[storyboard.index]
+        box = layout.box()
+        box.use_property_split = True
+        box.prop(item, "gesture")
+        for name in head_fields(item.gesture):
+            box.prop(item, name)
+
+
+class FDL_PT_head_storyboard(bpy.types.Panel):
+    """Under *Storyboards*: the head storyboard (saved with the others by *Save Storyboards*)."""
+
+    bl_idname = "FDL_PT_head_storyboard"
+    bl_label = "Head"
+    bl_parent_id = "FDL_PT_storyboards"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "FDL"
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None and hasattr(context.scene, "fdl_head_storyboard")
+
+    def draw(self, context):
+        draw_head(self.layout, context.scene.fdl_head_storyboard)
+        self.layout.operator("fdl.storyboard_save", icon="FILE_TICK")
+
+
 def source_label(settings) -> str:
     """Which file the lists were loaded from, for the panel."""
     if not settings.storyboard_path:
@@ -108,7 +153,7 @@ def source_label(settings) -> str:
 
 # ------------------------------------------------------------------------------------------------
 # Registration
-classes = (FDL_UL_expressions, FDL_UL_eyes)
+classes = (FDL_UL_expressions, FDL_UL_eyes, FDL_UL_head, FDL_PT_head_storyboard)
 
 
 register, unregister = bpy.utils.register_classes_factory(classes)
