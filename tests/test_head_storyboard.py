@@ -3,15 +3,17 @@ the head moves (offline and streaming), and random streams per module name."""
 
 from __future__ import annotations
 
+import shutil
+
 import numpy as np
 import pytest
-from fdltest import run_engine
+from fdltest import SAMPLES, run_engine
 
 from fdl_addon.engine.errors import FDLScriptError
 from fdl_addon.engine.faps import AU_RADIANS
 from fdl_addon.engine.fdl import load_scene
 from fdl_addon.engine.interactive.streaming import StreamingEngine
-from fdl_addon.engine.scene import render_scene, run_fdl
+from fdl_addon.engine.scene import render_scene, run_fdl, scene_modules
 from fdl_addon.engine.storyboard import EyeEntry
 
 DEG = np.pi / 180.0 / AU_RADIANS
@@ -195,3 +197,43 @@ def test_the_streaming_engine_holds_the_gaze_through_idle_drift():
     assert np.ptp(v[:, YAW]) > 0.5 and np.ptp(v[:, EYE_YAW]) > 0.5
     gaze = _world_gaze(v)
     assert np.ptp(gaze, axis=0).max() < 0.4 and gaze[:, 0].mean() == pytest.approx(12.0, abs=0.2)
+
+
+# -- emphasis nods ----------------------------------------------------------------------------------
+def _nods(pitch_deg: np.ndarray, fps: float) -> np.ndarray:
+    """Times (s) of the lowest points of the nods in a head pitch curve."""
+    inner = (pitch_deg[1:-1] > pitch_deg[:-2]) & (pitch_deg[1:-1] >= pitch_deg[2:]) & (pitch_deg[1:-1] > 2.0)
+    return (np.flatnonzero(inner) + 1) / fps
+
+
+def test_emphasis_nods_land_on_the_long_vowels_of_a_viseme_script(write_file):
+    path = write_file("emph.fdl", 'FDL = { head = "none" }\n'
+                      'Sentence = { {"silence", 25}, {"a", 10}, {"td", 3}, {"e", 3}, {"td", 4}, {"silence", 5}, '
+                      '{"o", 9}, {"silence", 25} }\nhead = { {"emphasis", 6, 84} }\n')
+    v = _deg(run_fdl(path))
+    nods = _nods(v[:, PITCH], 25.0)
+    # "a" starts at 1.0 s and "o" at 2.0 s: nods bottom out 50 ms after them, none on the short "e"
+    np.testing.assert_allclose(nods, [1.05, 2.05], atol=0.03)
+    assert v[:, PITCH].max() == pytest.approx(6.0, abs=0.5) and v[:, PITCH].min() > -0.05
+    assert np.abs(v[:20, PITCH]).max() < 0.01 and np.abs(v[-15:, PITCH]).max() < 0.01
+
+
+def test_emphasis_nods_follow_the_stressed_words_of_real_speech(tmp_path):
+    for name in ("speech.wav", "speech.txt"):
+        shutil.copy(SAMPLES / name, tmp_path / name)
+    path = tmp_path / "speech.fdl"
+    path.write_text('FDL = { speakSound = "speech.wav", speakText = "speech.txt" }\n'
+                    'head = { {"emphasis", 5, 80} }\n', encoding="utf-8")
+    scene = load_scene(path)
+    stream = render_scene(scene)
+    v = _deg(stream)
+    nods = _nods(v[:, PITCH], stream.fps)
+    assert 2 <= len(nods) <= 5 and np.all(np.diff(nods) >= 0.55)
+    phones = scene_modules(scene)["mouth"].alignment.phones
+    vowels = [p for p in phones if p.phoneme[:1] in "AEIOU"]
+    for t in nods:                  # each nod bottoms out early in a vowel longer than most
+        vowel = min(vowels, key=lambda p: abs(p.start + 0.05 - t))
+        assert abs(vowel.start + 0.05 - t) < 0.09
+        assert vowel.end - vowel.start >= np.median([p.end - p.start for p in vowels])
+    # between the nods the idle motion goes on (yaw is never owned by emphasis)
+    assert np.ptp(v[:, YAW]) > 0.2

@@ -1,6 +1,7 @@
 """The head storyboard being edited, stored in the .blend: ``Scene.fdl_head_storyboard``.
 
-:class:`FDL_HeadItem` is one gesture (``nod``, ``shake``, ``tilt``, ``turn``, ``still``, ``idle``)
+:class:`FDL_HeadItem` is one gesture (``nod``, ``shake``, ``tilt``, ``turn``, ``emphasis``,
+``still``, ``idle``)
 with the fields its FDL entry takes; :func:`head_to_items` and :func:`items_to_head` convert
 between the list and the engine's :class:`~fdl_addon.engine.storyboard.HeadEntry` values. Edits
 mark the scene's storyboards as unsaved, like the expression and eye lists.
@@ -18,6 +19,7 @@ _GESTURE_HELP = {
     "shake": "Shake: head yaw side to side; degrees peak to peak",
     "tilt": "Tilt the head toward a shoulder by some degrees, hold, and come back",
     "turn": "Turn the head toward a direction by some degrees, hold, and come back",
+    "emphasis": "A quick nod on each stressed word of the speech",
     "still": "Hold the head still (no idle motion)",
     "idle": "Subtle idle (Perlin) head motion",
 }

@@ -10,11 +10,16 @@ it eases in and out like a real head movement:
   yaw (FAP 49, + the face's left).
 - ``tilt``: roll (FAP 50, + toward the face's right) to DEGREES, held, and back.
 - ``turn``: the head turns DEGREES toward a gaze direction, holds, and comes back.
+- ``emphasis``: a quick nod of DEGREES whose lowest point lands on each stressed word of the
+  speech (or of a viseme script) within its frames; the idle motion goes on between the nods.
+  Stressed words are told by their vowels: a stressed vowel lasts longer than the unstressed ones
+  around it, so the longest vowels, at least :data:`EMPHASIS_GAP` apart, carry the nods.
 - ``still`` and ``idle``: no gesture; ``still`` also switches the idle Perlin motion off.
 
 The Track's weight on the head FAPs says where the storyboard owns the head (1 in every entry but
-``idle``, easing to 0 over :data:`IDLE_FADE` inside idle stretches and after the storyboard):
-synchronisation suppresses the idle noise there and adds the gesture to an eye behaviour's head.
+``idle``, and around each emphasis nod; easing to 0 over :data:`IDLE_FADE` inside idle stretches
+and after the storyboard): synchronisation suppresses the idle noise there and adds the gesture to
+an eye behaviour's head.
 """
 
 from __future__ import annotations
@@ -42,6 +47,13 @@ NOD_DOWN_SHARE = 0.4
 HOLD_RAMP = 0.4
 #: Idle motion fades back in (and out before a gesture) over this many seconds [J].
 IDLE_FADE = 0.3
+#: Emphasis nods: down-stroke and return (s), the lowest point this long after the vowel starts,
+#: at least EMPHASIS_GAP apart, on vowels longer than EMPHASIS_SHARE of the vowels (the median) [J].
+EMPHASIS_DOWN, EMPHASIS_UP, EMPHASIS_LAG = 0.15, 0.25, 0.05
+EMPHASIS_GAP = 0.6
+EMPHASIS_SHARE = 0.5
+#: Viseme numbers of vowels (MPEG-4 visemes 10..14: a, e, i, o, u).
+VOWEL_VISEMES = (10, 11, 12, 13, 14)
 
 
 def _cycles(seconds: float, cycle: float) -> int:
@@ -89,11 +101,29 @@ def stroke_path(points: np.ndarray, durations: np.ndarray, times: np.ndarray) ->
     return points[i] + s * (points[i + 1] - points[i])
 
 
-class HeadModule:
-    """FapModule for a head storyboard (``headScript`` or an inline ``head = {...}``)."""
+def stressed_vowels(segments) -> np.ndarray:
+    """Times (s) of the stressed vowels among viseme ``segments`` (objects with ``start``, ``end``
+    and ``viseme``): the longest vowels, longest first chosen, at least :data:`EMPHASIS_GAP` apart."""
+    vowels = [(s.end - s.start, s.start) for s in segments if s.viseme in VOWEL_VISEMES]
+    if not vowels:
+        return np.zeros(0)
+    threshold = np.quantile([d for d, _ in vowels], EMPHASIS_SHARE)
+    chosen: list[float] = []
+    for duration, start in sorted(vowels, key=lambda v: (-v[0], v[1])):
+        if duration >= threshold and all(abs(start - c) >= EMPHASIS_GAP for c in chosen):
+            chosen.append(start)
+    return np.array(sorted(chosen))
 
-    def __init__(self, entries: list[HeadEntry]):
+
+class HeadModule:
+    """FapModule for a head storyboard (``headScript`` or an inline ``head = {...}``).
+
+    ``segments`` (a callable giving the mouth's viseme segments, in seconds) places emphasis nods;
+    without it ``emphasis`` entries make no nods."""
+
+    def __init__(self, entries: list[HeadEntry], segments=None):
         self.entries = list(entries)
+        self.segments = segments
 
     def n_frames(self, fps: float) -> int:
         return sum(e.frames for e in self.entries)
@@ -104,7 +134,9 @@ class HeadModule:
         start = 0
         for entry in self.entries:
             stop = min(start + entry.frames, n_frames)
-            if stop > start:
+            if stop > start and entry.gesture == "emphasis":
+                self._emphasis(track.values, owned, entry, start, stop, fps)
+            elif stop > start:
                 times = np.arange(stop - start) / fps
                 points, durations = waypoints(entry, entry.frames / fps)
                 track.values[start:stop, _HEAD] = stroke_path(points, durations, times) * AU_PER_DEGREE
@@ -112,6 +144,21 @@ class HeadModule:
             start = stop
         track.weight[:, _HEAD] = ownership(owned, IDLE_FADE * fps)[:, None]
         return track
+
+    def _emphasis(self, values, owned, entry: HeadEntry, start: int, stop: int, fps: float) -> None:
+        """Quick nods on the stressed vowels between frames ``start`` and ``stop``."""
+        accents = stressed_vowels(self.segments()) if self.segments is not None else np.zeros(0)
+        points = np.array([[0.0, 0.0, 0.0], [entry.degrees, 0.0, 0.0], [0.0, 0.0, 0.0]])
+        durations = np.array([EMPHASIS_DOWN, EMPHASIS_UP])
+        for accent in accents:
+            first = max(start, int(np.ceil((accent + EMPHASIS_LAG - EMPHASIS_DOWN) * fps)))
+            last = min(stop, int(np.floor((accent + EMPHASIS_LAG + EMPHASIS_UP) * fps)) + 1)
+            if last <= first:
+                continue
+            times = np.arange(first, last) / fps - (accent + EMPHASIS_LAG - EMPHASIS_DOWN)
+            nod = stroke_path(points, durations, times)[:, 0] * AU_PER_DEGREE
+            values[first:last, _HEAD[0]] = np.maximum(values[first:last, _HEAD[0]], nod)
+            owned[first:last] = True
 
 
 def ownership(owned: np.ndarray, fade_frames: float) -> np.ndarray:

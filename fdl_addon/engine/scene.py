@@ -49,20 +49,33 @@ def eye_module(scene: Scene) -> FapModule | None:
     return EyeModule(scene.eyes, talking=scene.speech is not None or bool(scene.visemes))
 
 
-def head_module(scene: Scene) -> FapModule | None:
+def head_module(scene: Scene, mouth: FapModule | None) -> FapModule | None:
+    """The head storyboard, its emphasis nods placed on the ``mouth`` module's speech."""
     if not scene.gestures:
         return None
     from .gestures import HeadModule
 
-    return HeadModule(scene.gestures)
+    return HeadModule(scene.gestures, segments=_mouth_segments(mouth, scene.fps))
+
+
+def _mouth_segments(mouth, fps: float):
+    """A callable giving the mouth's viseme segments in seconds (aligning speech on first use)."""
+    if mouth is None:
+        return None
+    if hasattr(mouth, "segments"):
+        return lambda: mouth.segments
+    from .lipsync.coarticulation import entry_segments
+
+    return lambda: entry_segments(mouth.entries, fps)
 
 
 def scene_modules(scene: Scene) -> dict[str, FapModule]:
     """The scene's modules by name (the names synchronisation and :mod:`.seeds` know them by)."""
     expression = ExpressionModule(scene.expressions, expression_database(scene.databases, scene.tables)) \
         if scene.expressions else None
-    modules = {seeds.EXPRESSION: expression, seeds.MOUTH: mouth_module(scene), seeds.EYES: eye_module(scene),
-               seeds.HEAD: head_module(scene)}
+    mouth = mouth_module(scene)
+    modules = {seeds.EXPRESSION: expression, seeds.MOUTH: mouth, seeds.EYES: eye_module(scene),
+               seeds.HEAD: head_module(scene, mouth)}
     return {k: m for k, m in modules.items() if m is not None}
 
 

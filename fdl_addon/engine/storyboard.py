@@ -183,6 +183,7 @@ class HeadEntry:
 
     ``nod``/``shake``: ``degrees`` peak to peak, frames. ``tilt``: ``direction`` "left"/"right" (the
     face's own side), ``degrees`` of roll, frames. ``turn``: a gaze ``direction``, ``degrees``,
+    frames. ``emphasis``: a quick ``degrees`` nod on each stressed word of the speech within its
     frames. ``still`` (no idle motion) and ``idle`` (the Perlin motion): frames only.
     """
 
@@ -199,6 +200,7 @@ HEAD_SIGNATURES: dict[str, tuple[str, ...]] = {
     "shake": ("degrees", "frames"),
     "tilt": ("side", "degrees", "frames"),
     "turn": ("direction", "degrees", "frames"),
+    "emphasis": ("degrees", "frames"),
     "still": ("frames",),
     "idle": ("frames",),
 }
