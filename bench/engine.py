@@ -24,6 +24,7 @@ from fdl_addon.engine.faps import EYELIDS, HEAD, MOUTH  # noqa: E402
 from fdl_addon.engine.fdl import load_scene  # noqa: E402
 from fdl_addon.engine.noise import head_motion  # noqa: E402
 from fdl_addon.engine.scene import render_scene  # noqa: E402
+from fdl_addon.engine.seeds import IDLE, module_seed  # noqa: E402
 from fdl_addon.engine.sync import CLOSED_LIDS, EYES_SHARE, VISEME_SHARE, synchronise  # noqa: E402
 
 FRAMES = 15_000
@@ -56,7 +57,7 @@ if Sentence[i][2] < 1 then Sentence[i][2] = 1 end
 def naive_synchronise(n, fps, e, v, y, seed):
     """The paper's rules written the obvious way: a Python loop per frame and per FAP."""
     speaking = [max(v.weight[f, m - 1] for m in MOUTH) for f in range(n)]
-    noise = head_motion(n, fps, seed, activity=np.array(speaking))
+    noise = head_motion(n, fps, module_seed(seed, IDLE), activity=np.array(speaking))
     out = np.zeros((n, 68))
     for f in range(n):
         for k in range(68):
@@ -71,6 +72,9 @@ def naive_synchronise(n, fps, e, v, y, seed):
                 value = e.values[f, k] * (1 - share * yw) + y.values[f, k] * share * yw + v.values[f, k]
             if number in EYELIDS and y.blink is not None:
                 value += y.blink[f] * (CLOSED_LIDS[number] - value)
+            for t in (e, v, y):                       # hard constraints (lip closures)
+                if t.override is not None:
+                    value += t.override[f, k] * (t.values[f, k] - value)
             if number in HEAD:
                 value = (e.values[f, k] + noise[number][f]) * (1 - yw) + y.values[f, k] * yw
             out[f, k] = value

@@ -58,7 +58,7 @@ def _best(fn, repeats: int = 3) -> tuple[float, object]:
 
 
 def bench_engine(folder: Path) -> None:
-    from fdl_addon.engine.eyes.vor import counter_rotate
+    from fdl_addon.engine.eyes.vor import counter_rotate, relative_rotation
 
     plain, gestures = folder / "plain.fdl", folder / "gestures.fdl"
     plain.write_text(EYES, encoding="utf-8")
@@ -69,8 +69,13 @@ def bench_engine(folder: Path) -> None:
         print(f"{name:28s} {stream.n_frames} frames in {timings[name]:.3f} s: "
               f"{stream.n_frames / timings[name]:,.0f} frames/s")
     v = stream.values
-    reflex, _ = _best(lambda: counter_rotate(v[:, 22], v[:, 24], np.zeros((len(v), 3)), v[:, 47:50]))
-    print(f"the reflex (both eyes) takes {2 * reflex * 1e3:.1f} ms of the {timings[name] * 1e3:.0f} ms; "
+
+    def both_eyes():
+        relative = relative_rotation(np.zeros((len(v), 3)), v[:, 47:50])
+        return [counter_rotate(v[:, yaw], v[:, pitch], relative) for yaw, pitch in ((22, 24), (23, 25))]
+
+    reflex, _ = _best(both_eyes)
+    print(f"the reflex (both eyes) takes {reflex * 1e3:.1f} ms of the {timings[name] * 1e3:.0f} ms; "
           f"the head storyboard run is {100 * (timings[name] / timings['eyes + idle head (baseline)'] - 1):+.0f} % "
           "over the baseline")
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .eyes.vor import counter_rotate
+from .eyes.vor import counter_rotate, relative_rotation
 from .faps import EYEBALLS, EYELIDS, HEAD, MOUTH, NUM_FAPS, columns
 from .noise import head_motion
 from .seeds import IDLE, module_seed
@@ -55,14 +55,15 @@ def synchronise(n_frames: int, fps: float, *, expression: Track | None = None, m
                 name: str = "fdl", viseme_share: float = VISEME_SHARE, start: int = 0) -> FapStream:
     """Merge the Tracks (each fitted to ``n_frames``) into the scene's FAP stream.
 
-    ``seed`` is the scene seed (the idle noise draws its own stream from it); ``viseme_share`` is
-    the speech's share of the mouth while speaking; ``start`` is the first frame's number on the
-    idle noise's timeline (a streaming engine synchronises chunk by chunk).
+    ``head`` (a head storyboard's Track) drives FAPs 48-50 only. ``seed`` is the scene seed (the
+    idle noise draws its own stream from it); ``viseme_share`` is the speech's share of the mouth
+    while speaking; ``start`` is the first frame's number on the idle noise's timeline (a
+    streaming engine synchronises chunk by chunk).
     """
-    tracks = [t.fitted(n_frames) if t is not None else Track.empty(n_frames)
-              for t in (expression, mouth, eyes, head)]
-    e, v, y, g = tracks
-    values = e.values + v.values + y.values + g.values      # FAPs no rule covers simply add up
+    head = head.fitted(n_frames) if head is not None else None
+    tracks = [t.fitted(n_frames) if t is not None else Track.empty(n_frames) for t in (expression, mouth, eyes)]
+    e, v, y = tracks
+    values = e.values + v.values + y.values          # FAPs no rule covers simply add up
 
     values[:, _MOUTH] = _blend(e.values[:, _MOUTH], e.weight[:, _MOUTH], v.values[:, _MOUTH],
                                v.weight[:, _MOUTH], viseme_share) + y.values[:, _MOUTH]
@@ -83,11 +84,13 @@ def synchronise(n_frames: int, fps: float, *, expression: Track | None = None, m
     base = e.values[:, _HEAD] + v.values[:, _HEAD]
     if idle_head:
         speaking = v.weight[:, _MOUTH].max(axis=1) if v.weight.size else None
-        noise = head_motion(n_frames, fps, module_seed(seed, IDLE), activity=speaking, start=start)
-        free = 1.0 - np.clip(g.weight[:, _HEAD], 0.0, 1.0)
-        base = base + np.stack([noise[n] for n in HEAD], axis=1) * free
+        curves = head_motion(n_frames, fps, module_seed(seed, IDLE), activity=speaking, start=start)
+        noise = np.stack([curves[n] for n in HEAD], axis=1)
+        base = base + (noise if head is None else noise * (1.0 - np.clip(head.weight[:, _HEAD], 0.0, 1.0)))
     w = np.clip(y.weight[:, _HEAD], 0.0, 1.0)
-    values[:, _HEAD] = base * (1.0 - w) + (y.values[:, _HEAD] + e.values[:, _HEAD]) * w + g.values[:, _HEAD]
+    values[:, _HEAD] = base * (1.0 - w) + (y.values[:, _HEAD] + e.values[:, _HEAD]) * w
+    if head is not None:                              # gestures add to the eye behaviour's head
+        values[:, _HEAD] += head.values[:, _HEAD]
     _hold_gaze(values, y)
 
     used = np.any(np.abs(values) >= 0.5, axis=0)      # FAPs that are non-zero once rounded
@@ -99,10 +102,17 @@ def synchronise(n_frames: int, fps: float, *, expression: Track | None = None, m
 def _hold_gaze(values: np.ndarray, eyes: Track) -> None:
     """Counter-rotate the eye FAPs in ``values`` for the head motion the eye Track did not plan."""
     driven = np.clip(eyes.weight[:, _EYE_YAW[0]], 0.0, 1.0)
-    if not driven.any():
+    rows = np.flatnonzero(driven)
+    if not len(rows):
         return
-    planned, actual = eyes.values[:, _HEAD], values[:, _HEAD]
+    planned, actual = eyes.values[rows][:, _HEAD], values[rows][:, _HEAD]
+    moved = np.any(planned != actual, axis=1)
+    rows, w = rows[moved], driven[rows[moved]]
+    if not len(rows):
+        return
+    relative = relative_rotation(planned[moved], actual[moved])
     for yaw_col, pitch_col in zip(_EYE_YAW, _EYE_PITCH, strict=True):
-        yaw, pitch = counter_rotate(eyes.values[:, yaw_col], eyes.values[:, pitch_col], planned, actual)
-        values[:, yaw_col] += driven * (yaw - eyes.values[:, yaw_col])
-        values[:, pitch_col] += driven * (pitch - eyes.values[:, pitch_col])
+        yaw0, pitch0 = eyes.values[rows, yaw_col], eyes.values[rows, pitch_col]
+        yaw, pitch = counter_rotate(yaw0, pitch0, relative)
+        values[rows, yaw_col] += w * (yaw - yaw0)
+        values[rows, pitch_col] += w * (pitch - pitch0)

@@ -19,28 +19,22 @@ from ..faps import AU_RADIANS
 EYE_RANGE = 40.0
 
 
-def _rx(a):
-    c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2)
-
-
-def _ry(a):
-    c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
-
-
-def _rz(a):
-    c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
-
-
 def head_matrix(head_au: np.ndarray) -> np.ndarray:
-    """(n, 3, 3) head rotations from FAPs 48-50 (pitch, yaw, roll) in AU, shape (n, 3)."""
+    """(n, 3, 3) head rotations ``Ry(yaw) Rx(pitch) Rz(roll)`` from FAPs 48-50 (pitch, yaw, roll)
+    in AU, shape (n, 3), written out entry by entry."""
     pitch, yaw, roll = (np.asarray(head_au, float) * AU_RADIANS).T
-    return _ry(yaw) @ _rx(pitch) @ _rz(roll)
+    cp, sp, cy, sy, cr, sr = np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw), np.cos(roll), np.sin(roll)
+    m = np.empty((len(pitch), 3, 3))
+    m[:, 0, 0], m[:, 0, 1], m[:, 0, 2] = cy * cr + sy * sp * sr, sy * sp * cr - cy * sr, sy * cp
+    m[:, 1, 0], m[:, 1, 1], m[:, 1, 2] = cp * sr, cp * cr, -sp
+    m[:, 2, 0], m[:, 2, 1], m[:, 2, 2] = cy * sp * sr - sy * cr, sy * sr + cy * sp * cr, cy * cp
+    return m
+
+
+def relative_rotation(planned_head: np.ndarray, actual_head: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) ``R_actual^T R_planned``: takes a line of sight in the planned head's axes to the
+    actual head's axes (both heads (n, 3) FAPs 48-50 in AU)."""
+    return np.einsum("nji,njk->nik", head_matrix(actual_head), head_matrix(planned_head))
 
 
 def sight_line(eye_yaw: np.ndarray, eye_pitch: np.ndarray) -> np.ndarray:
@@ -49,12 +43,10 @@ def sight_line(eye_yaw: np.ndarray, eye_pitch: np.ndarray) -> np.ndarray:
     return np.stack([np.cos(p) * np.sin(y), -np.sin(p), np.cos(p) * np.cos(y)], axis=1)
 
 
-def counter_rotate(eye_yaw: np.ndarray, eye_pitch: np.ndarray, planned_head: np.ndarray,
-                   actual_head: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eye yaw and pitch (AU) that keep the gaze of ``eye_yaw``/``eye_pitch`` under ``planned_head``
-    when the head is at ``actual_head`` (both (n, 3) FAPs 48-50), within :data:`EYE_RANGE`."""
-    world = np.einsum("nij,nj->ni", head_matrix(planned_head), sight_line(eye_yaw, eye_pitch))
-    local = np.einsum("nji,nj->ni", head_matrix(actual_head), world)        # R_actual^T world
+def counter_rotate(eye_yaw: np.ndarray, eye_pitch: np.ndarray, relative: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eye yaw and pitch (AU) that keep the gaze of ``eye_yaw``/``eye_pitch`` when the head moves by
+    ``relative`` (from :func:`relative_rotation`), within :data:`EYE_RANGE`."""
+    local = np.einsum("nij,nj->ni", relative, sight_line(eye_yaw, eye_pitch))
     yaw = np.arctan2(local[:, 0], local[:, 2]) / AU_RADIANS
     pitch = np.arcsin(np.clip(-local[:, 1], -1.0, 1.0)) / AU_RADIANS
     limit = np.radians(EYE_RANGE) / AU_RADIANS
