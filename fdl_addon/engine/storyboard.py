@@ -1,4 +1,4 @@
-"""Storyboard entries of an FDL scene, validated: expressions, eye behaviours and visemes.
+"""Storyboard entries of an FDL scene, validated: expressions, eye behaviours, head gestures and visemes.
 
 The FDL loader turns Lua tables into these plain dataclasses; every module downstream reads only
 them. Validation happens here so that a bad entry is reported with its table, index and file
