@@ -6,7 +6,9 @@ rest of the add-on calls the functions below. Channelbags are found and made wit
 keyframe strip makes it), and 5.x takes an F-curve's group in ``fcurves.new`` (4.5 sets it after).
 
 The baker owns its actions: they carry the custom property ``fdl_bake`` and remember which F-curves
-they wrote, so baking again replaces exactly those and leaves everything else alone.
+they wrote, so baking again replaces exactly those and leaves everything else alone. A bake plays
+from its own NLA track, ``FDL bake``, beneath the animator's active action (which Blender evaluates
+on top, and where keys added later go) and beneath ``FDL tweak`` layers, which survive rebakes.
 """
 
 from __future__ import annotations
@@ -23,8 +25,10 @@ from ..engine.errors import FDLInputError
 OWNER_PROP = "fdl_bake"
 #: Custom property (JSON) listing the data paths written per slot identifier.
 WRITTEN_PROP = "fdl_written"
-#: Name of the NLA track used when another action already occupies the active slot.
+#: Name of the NLA track the bake plays from (beneath the animator's action and tweak layers).
 NLA_TRACK = "FDL bake"
+#: Name (prefix) of the animator's tweak layer tracks above the bake; bakes never touch them.
+TWEAK_TRACK = "FDL tweak"
 
 
 #: The oldest Blender the add-on runs on (4.5 LTS); keep in step with ``blender_manifest.toml``.
@@ -170,58 +174,130 @@ def sample_fcurve(fc, frames: np.ndarray) -> np.ndarray:
     return np.array([fc.evaluate(float(f)) for f in frames])
 
 
-def assign(id_block, action, slot) -> str:
-    """Make ``id_block`` play ``slot`` of ``action``. When the datablock already plays an action of
-    someone else, that stays active and ours goes to an NLA track beneath it.
-    Returns 'active' or 'nla'."""
-    ad = id_block.animation_data or id_block.animation_data_create()
-    if ad.action is None or ad.action == action or is_owned(ad.action):
-        if ad.action != action:
-            ad.action = action
-        ad.action_slot = slot
-        _remove_nla(ad)
-        return "active"
-    track = ad.nla_tracks.get(NLA_TRACK) or ad.nla_tracks.new()
+def _bake_track(ad, create: bool):
+    """The bake's NLA track. A new one goes beneath the tweak layers (when there are any), else on
+    top of the animator's tracks; Blender has no way to insert below the lowest track."""
+    track = ad.nla_tracks.get(NLA_TRACK)
+    if track is not None or not create:
+        return track
+    tracks = list(ad.nla_tracks)
+    lowest_tweak = next((i for i, t in enumerate(tracks) if t.name.startswith(TWEAK_TRACK)), None)
+    prev = tracks[lowest_tweak - 1] if lowest_tweak else None
+    track = ad.nla_tracks.new(prev=prev) if prev is not None else ad.nla_tracks.new()
     track.name = NLA_TRACK
+    return track
+
+
+def set_influence(strip, influence: float) -> None:
+    """The strip's influence, held constant (a strip the animator keyed by hand is left alone)."""
+    if not strip.use_animated_influence:
+        if influence >= 1.0:
+            return
+        strip.use_animated_influence = True
+    fc = strip.fcurves.find("influence")
+    if fc is None or len(fc.keyframe_points) > 1:
+        return
+    if not fc.keyframe_points:
+        fc.keyframe_points.insert(strip.frame_start, influence)
+    fc.keyframe_points[0].co[1] = influence
+    fc.update()
+
+
+def play_beneath(id_block, action, slot, start: int, influence: float = 1.0):
+    """Make ``id_block`` play ``slot`` of ``action`` from the bake's NLA track, beneath the
+    animator's own action (which Blender evaluates on top) and the tweak layers; returns the strip.
+    The animator's active action, slot and other tracks are never changed."""
+    ad = id_block.animation_data or id_block.animation_data_create()
+    if ad.action == action:                    # files baked before the bake moved to the NLA
+        ad.action = None
+    track = _bake_track(ad, create=True)
     for strip in list(track.strips):
         track.strips.remove(strip)
-    start = int(action.frame_range[0])
-    strip = track.strips.new(action.name, start, action)
+    strip = track.strips.new(action.name, int(start), action)
     strip.action_slot = slot
-    return "nla"
+    set_influence(strip, influence)
+    return strip
 
 
-def _remove_nla(ad) -> None:
-    track = ad.nla_tracks.get(NLA_TRACK)
-    if track is not None:
-        ad.nla_tracks.remove(track)
+def bake_strip(id_block):
+    """The strip of the bake's NLA track playing one of the baker's actions, or ``None``."""
+    ad = id_block.animation_data if id_block is not None else None
+    track = _bake_track(ad, create=False) if ad is not None else None
+    if track is None:
+        return None
+    return next((s for s in track.strips if is_owned(s.action)), None)
 
 
 def baked_channelbag(id_block):
-    """The channelbag of the baker's action that animates ``id_block`` (active or in our NLA track),
-    or ``None``."""
-    ad = id_block.animation_data
-    if ad is None:
+    """The channelbag of the baker's action that ``id_block`` plays, or ``None``."""
+    strip = bake_strip(id_block)
+    if strip is None or strip.action_slot is None:
         return None
-    candidates = []
-    if is_owned(ad.action):
-        candidates.append((ad.action, ad.action_slot))
-    track = ad.nla_tracks.get(NLA_TRACK)
-    if track is not None:
-        candidates.extend((s.action, s.action_slot) for s in track.strips if is_owned(s.action))
-    for action, slot in candidates:
-        if slot is not None:
-            bag = channelbag(action, slot, create=False)
-            if bag is not None:
-                return bag
-    return None
+    return channelbag(strip.action, strip.action_slot, create=False)
 
 
 def unassign(id_block, action) -> None:
-    """Stop ``id_block`` playing the baker's ``action`` (active slot or NLA track)."""
+    """Stop ``id_block`` playing the baker's ``action``. The bake's track goes too, unless tracks
+    above it (tweak layers) need it to keep their place over the next bake."""
     ad = id_block.animation_data
     if ad is None:
         return
     if ad.action == action:
         ad.action = None
-    _remove_nla(ad)
+    track = _bake_track(ad, create=False)
+    if track is None:
+        return
+    for strip in list(track.strips):
+        if strip.action == action:
+            track.strips.remove(strip)
+    tracks = list(ad.nla_tracks)
+    if not track.strips and tracks.index(track) == len(tracks) - 1:
+        ad.nla_tracks.remove(track)
+
+
+def add_tweak_layer(id_block, frame_start: int, frame_end: int):
+    """An NLA track ``FDL tweak`` above the bake with an empty action of the animator's (it is not
+    the baker's: rebakes and Clear never touch it), combined on top of the bake over its frames.
+    Returns the existing layer's action when there is one."""
+    ad = id_block.animation_data or id_block.animation_data_create()
+    track = ad.nla_tracks.get(TWEAK_TRACK)
+    if track is not None and track.strips:
+        return track.strips[0].action
+    below = _bake_track(ad, create=False)
+    track = ad.nla_tracks.new(prev=below) if below is not None else ad.nla_tracks.new()
+    track.name = TWEAK_TRACK
+    action = bpy.data.actions.new(f"{TWEAK_TRACK} {id_block.name}")
+    action.use_frame_range = True
+    action.frame_start, action.frame_end = frame_start, max(frame_end, frame_start + 1)
+    slot = action.slots.new(id_type=id_type_of(id_block), name=id_block.name)
+    strip = track.strips.new(action.name, int(frame_start), action)
+    strip.action_slot = slot
+    strip.blend_type = "COMBINE"
+    return action
+
+
+def overriding_drivers(id_block, paths) -> list[str]:
+    """Data paths (with index) among ``paths`` that a driver on ``id_block`` sets: a driver is
+    evaluated after the animation, so it wins over the bake there."""
+    ad = id_block.animation_data
+    if ad is None:
+        return []
+    wanted = set(paths)
+    return sorted(f"{d.data_path}[{d.array_index}]" for d in ad.drivers if (d.data_path, d.array_index) in wanted)
+
+
+def read_property(id_block, data_path: str, index: int) -> float:
+    """The current (static) value of one animatable channel."""
+    value = id_block.path_resolve(data_path)
+    return float(value[index]) if hasattr(value, "__len__") else float(value)
+
+
+def write_property(id_block, data_path: str, index: int, value: float) -> None:
+    """Set one animatable channel's static value (the inverse of :func:`read_property`)."""
+    owner_path, _, attr = data_path.rpartition(".")
+    owner = id_block.path_resolve(owner_path) if owner_path else id_block
+    current = getattr(owner, attr)
+    if hasattr(current, "__len__"):
+        current[index] = value
+    else:
+        setattr(owner, attr, value)

@@ -5,17 +5,24 @@ written one F-curve at a time with ``keyframe_points.add`` + ``foreach_set`` thr
 :mod:`.action_api`. Everything that can fail (map, feature points, FAPU, missing keys or bones) is
 checked before the first write, so bad input leaves the scene as it was.
 
+The file is in two halves: computing channel values from the FAP stream (pure numpy, down to
+:func:`plan_channels`) and writing them into Blender (from :func:`rotation_channels` on).
+
 The baker writes an action of its own, ``FDL <mesh>``, with one slot for the Key datablock
-(id type 'KEY') and one for the armature object; other animation on the rig is left alone and baking
-again replaces only the curves written before. Scene frame rate and frame range follow the stream.
+(id type 'KEY') and one for the armature object, played from the NLA track ``FDL bake`` beneath the
+animator's action (see :mod:`.action_api`). Baking again replaces only the curves written before;
+bones are driven in their own rotation mode; the scene's frame rate, range and sync mode stay the
+animator's (the stream is resampled to the scene's rate) unless the bake is asked to fit the scene.
 """
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 
 import bpy
 import numpy as np
+from mathutils import Euler, Quaternion
 
 from ..engine import faps
 from ..engine.stream import FapStream
@@ -29,6 +36,8 @@ LIP_PAIRS = {4: 51, 5: 52, 6: 53, 7: 54, 8: 55, 9: 56, 10: 57, 11: 58, 12: 59, 1
 ACTION_PROP = "fdl_action"
 #: Values further than this (FAP units) beyond a target's range count as clamped.
 CLAMP_TOLERANCE = 0.5
+#: Custom property (JSON) on the bake's action: each slot's channels and their values before the bake.
+STATIC_PROP = "fdl_static"
 
 
 @dataclass
@@ -52,7 +61,7 @@ class BakeReport:
     baked: list[int]
     unmapped: list[int]
     clamped: dict[int, tuple[int, float, float]]
-    placement: str = "active"
+    overridden: list[str] = field(default_factory=list)     # baked channels a driver sets
 
     @property
     def warnings(self) -> list[str]:
@@ -64,9 +73,11 @@ class BakeReport:
         for n, (count, lo, hi) in sorted(self.clamped.items()):
             out.append(f"FAP {n} {faps.fap(n).name}: {count} frame(s) beyond the rig's range "
                        f"[{lo:.0f}, {hi:.0f}] were clamped")
-        if self.placement == "nla":
-            out.append(f"another action is active on the rig; the bake plays from the NLA track "
-                       f"{action_api.NLA_TRACK!r} beneath it")
+        if self.overridden:
+            shown = ", ".join(self.overridden[:4]) + (f" and {len(self.overridden) - 4} more"
+                                                      if len(self.overridden) > 4 else "")
+            out.append(f"drivers override {len(self.overridden)} baked channel(s), which will not play "
+                       f"as baked: {shown}")
         return out
 
 
@@ -181,27 +192,102 @@ def plan_channels(cal: Calibration, stream: FapStream, faps_to_bake) -> Channels
     return ch
 
 
+# ------------------------------------------------------------------------------------------------
+# Writing: channel values -> the bake's action, NLA strip and report (nothing above this line
+# touches Blender data).
+
+#: Rotation channel a bone in each rotation mode is animated through, and its width.
+ROTATION_PATHS = {"QUATERNION": ("rotation_quaternion", 4), "AXIS_ANGLE": ("rotation_axis_angle", 4)}
+
+
+def rotation_channels(q: np.ndarray, mode: str) -> tuple[str, np.ndarray]:
+    """Quaternions (n, 4) as the property and values a bone in rotation ``mode`` plays: the bone
+    keeps the animator's mode (Euler orders follow on from frame to frame, without flips)."""
+    if mode in ROTATION_PATHS:
+        prop = ROTATION_PATHS[mode][0]
+        if mode == "QUATERNION":
+            return prop, np.asarray(q, float)
+        out = np.empty((len(q), 4))
+        for i, row in enumerate(q):
+            axis, angle = Quaternion(row).to_axis_angle()
+            out[i] = (angle, *axis)
+        return prop, out
+    out = np.empty((len(q), 3))
+    previous = None
+    for i, row in enumerate(q):
+        e = Quaternion(row).to_euler(mode, previous) if previous is not None else Quaternion(row).to_euler(mode)
+        out[i] = e
+        previous = e
+    return "rotation_euler", out
+
+
+def quaternions_from(values: np.ndarray, mode: str) -> np.ndarray:
+    """The inverse of :func:`rotation_channels`: (n, 4) quaternions from a bone's channel values."""
+    if mode == "QUATERNION":
+        return np.asarray(values, float)
+    if mode == "AXIS_ANGLE":
+        return np.array([tuple(Quaternion(row[1:], row[0])) for row in values])
+    return np.array([tuple(Euler(row, mode).to_quaternion()) for row in values])
+
+
 def action_name_for(mesh) -> str:
     return f"FDL {mesh.name}"
 
 
-def set_scene_timing(scene, fps: float, start: int, n_frames: int) -> None:
-    """Scene frame rate (integer fps with fps_base for rates like 29.97) and frame range."""
+def scene_fps(scene) -> float:
+    return scene.render.fps / scene.render.fps_base
+
+
+def fit_scene_to(scene, fps: float, start: int, n_frames: int) -> None:
+    """"Fit scene to animation": the scene's frame rate (integer fps with fps_base for rates like
+    29.97), frame range and audio-synced playback follow the bake. Only on request."""
     whole = max(1, int(round(fps)))
     scene.render.fps = whole
     scene.render.fps_base = whole / fps
     scene.frame_start = start
     scene.frame_end = start + max(n_frames, 1) - 1
+    scene.sync_mode = "AUDIO_SYNC"
 
 
-def bake(stream: FapStream, mesh, armature=None, *, scene=None, start_frame: int = 1,
-         action_name: str | None = None, lips_pairing: bool = True) -> BakeReport:
-    """Bake ``stream`` onto the rig ``mesh`` (and its ``armature``); returns what was done."""
+def timed_for(stream: FapStream, scene, fit_scene: bool, start_frame: int) -> FapStream:
+    """The stream at the scene's frame rate (seconds kept, so speech stays in sync); with
+    ``fit_scene`` the scene takes the stream's rate and range instead."""
+    if fit_scene:
+        fit_scene_to(scene, stream.fps, start_frame, stream.n_frames)
+        return stream
+    fps = scene_fps(scene)
+    return stream if abs(fps - stream.fps) < 1e-6 else stream.resample(fps)
+
+
+def current_map(mesh) -> rigmap.FapMap:
+    """The rig's FAP map, taking edits of its text block: when the text says something other than
+    the stored map, the text is parsed (an error names its line) and becomes the map."""
+    stored = rigmap.load_map(mesh)
+    text = bpy.data.texts.get(rigmap.text_name(mesh))
+    if text is None:
+        return stored
+    where = f"text {text.name!r}"
+    try:
+        edited = rigmap.FapMap.from_json(text.as_string(), where)
+    except (TypeError, AttributeError, KeyError, ValueError, IndexError) as exc:
+        raise RigError(f"{where}: malformed FAP map ({type(exc).__name__}: {exc})") from None
+    if edited.to_dict() == stored.to_dict():
+        return stored
+    return edited
+
+
+def bake(stream: FapStream, mesh, armature=None, *, scene=None, start_frame: int = 1, fit_scene: bool = False,
+         influence: float = 1.0, action_name: str | None = None, lips_pairing: bool = True) -> BakeReport:
+    """Bake ``stream`` onto the rig ``mesh`` (and its ``armature``); returns what was done.
+
+    The stream is resampled to the scene's frame rate, unless ``fit_scene`` makes the scene follow
+    the stream. The bake plays from its NLA track with ``influence``; the rig's own settings
+    (rotation modes, the animator's actions and keys) are left as they were."""
     action_api.check_version()
     if stream.n_frames == 0:
         raise RigError(f"stream {stream.name!r} has no frames to bake")
     scene = scene or bpy.context.scene
-    fmap = rigmap.load_map(mesh)
+    fmap = current_map(mesh)
     if armature is None and fmap.armature:
         armature = bpy.data.objects.get(fmap.armature)
     if lips_pairing:
@@ -209,65 +295,89 @@ def bake(stream: FapStream, mesh, armature=None, *, scene=None, start_frame: int
     used = used_faps(stream)
     mapped = used & set(fmap.targets)
     cal = calibrate.calibrate(mesh, armature, fmap, mapped)     # raises before anything changes
+    stream = timed_for(stream, scene, fit_scene, start_frame)
     channels = plan_channels(cal, stream, mapped)
     frames = start_frame + np.arange(stream.n_frames, dtype=np.float64)
 
     previous = baked_action(mesh)
     action = previous if previous is not None and action_name is None else \
         action_api.ensure_action(action_name or action_name_for(mesh))
-    curves = 0
-    placement = "active"
+    curves, overridden, modes = 0, [], {}
     key = mesh.data.shape_keys
     if key is not None:
-        slot, count = _write_curves(action, key, frames, (
+        count, drivers = _write_curves(action, key, frames, start_frame, influence, (
             (f'key_blocks["{bpy.utils.escape_identifier(name)}"].value', 0, values, "FAP shape keys")
             for name, values in channels.keys.items()))
         curves += count
-        for name in fmap.key_names() - set(channels.keys):
-            if name in key.key_blocks:
-                key.key_blocks[name].value = 0.0
-        placement = action_api.assign(key, action, slot)
+        overridden += drivers
     if armature is not None:
-        for bone in channels.rotations:
-            armature.pose.bones[bone].rotation_mode = "QUATERNION"
-        slot, count = _write_curves(action, armature, frames, (
+        bone_curves = []
+        for bone, q in channels.rotations.items():
+            modes[bone] = armature.pose.bones[bone].rotation_mode
+            prop, values = rotation_channels(q, modes[bone])
+            bone_curves.append((bone, prop, values))
+        bone_curves += [(bone, "location", values) for bone, values in channels.locations.items()]
+        count, drivers = _write_curves(action, armature, frames, start_frame, influence, (
             (f'pose.bones["{bpy.utils.escape_identifier(bone)}"].{prop}', i, values[:, i], bone)
-            for prop, table in (("rotation_quaternion", channels.rotations), ("location", channels.locations))
-            for bone, values in table.items() for i in range(values.shape[1])))
+            for bone, prop, values in bone_curves for i in range(values.shape[1])))
         curves += count
-        for bone in fmap.bone_names():
-            pb = armature.pose.bones.get(bone)
-            if pb is not None:
-                if bone not in channels.rotations:
-                    pb.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
-                if bone not in channels.locations:
-                    pb.location = (0.0, 0.0, 0.0)
-        if action_api.assign(armature, action, slot) == "nla":
-            placement = "nla"
+        overridden += drivers
     action["fdl_faps"] = sorted(mapped)
     action["fdl_stream"] = stream.name
     action["fdl_fps"] = float(stream.fps)
     action["fdl_frames"] = [int(start_frame), int(start_frame + stream.n_frames - 1)]
+    action["fdl_rotation_modes"] = json.dumps(modes)
     mesh[ACTION_PROP] = action.name
-    rigmap.store_map(mesh, fmap)
-    set_scene_timing(scene, stream.fps, start_frame, stream.n_frames)
+    _store_map(mesh, fmap)
     unmapped = sorted((used - mapped - {1, 2}) | used_high_level(stream) | (used & {1, 2}))
     return BakeReport(action.name, start_frame, start_frame + stream.n_frames - 1, stream.fps, curves,
-                      curves * stream.n_frames, sorted(mapped), unmapped, channels.clamped, placement)
+                      curves * stream.n_frames, sorted(mapped), unmapped, channels.clamped, overridden)
 
 
-def _write_curves(action, owner, frames, curves) -> tuple:
+def _store_map(mesh, fmap) -> None:
+    """Store the map the bake used; its text block, when there is one, says the same afterwards."""
+    rigmap.store_map(mesh, fmap)
+    if bpy.data.texts.get(rigmap.text_name(mesh)) is not None:
+        rigmap.write_text(mesh, fmap)
+
+
+def _write_curves(action, owner, frames, start: int, influence: float, curves) -> tuple[int, list[str]]:
     """Replace what the baker wrote before in ``owner``'s slot with ``curves`` (data path, index,
-    values, group); returns the slot and how many F-curves were written."""
+    values, group) and play the slot from the bake's NLA strip. The static values of the channels
+    are kept as they were before the first bake (restored by Clear). Returns how many F-curves were
+    written and the drivers that override some of them."""
     slot = action_api.ensure_slot(action, owner)
+    _restore_static(action, owner, slot)
     action_api.remove_written(action, slot)
     bag = action_api.channelbag(action, slot)
-    written = []
+    written, static = [], {}
     for path, index, values, group in curves:
+        static[f"{path}|{index}"] = action_api.read_property(owner, path, index)
         action_api.write_fcurve(bag, path, index, frames, values, group)
         written.append((path, index))
     action_api.record_written(action, slot, written)
-    return slot, len(written)
+    action[STATIC_PROP] = json.dumps({**_static_record(action), slot.identifier: static})
+    action_api.play_beneath(owner, action, slot, start, influence)
+    return len(written), action_api.overriding_drivers(owner, written)
+
+
+def _static_record(action) -> dict:
+    try:
+        return json.loads(action.get(STATIC_PROP, "{}"))
+    except (TypeError, ValueError):
+        return {}
+
+
+def _restore_static(action, owner, slot) -> None:
+    """Put back the static values the channels had before the bake wrote them."""
+    record = _static_record(action)
+    for key, value in record.pop(slot.identifier, {}).items():
+        path, _, index = key.rpartition("|")
+        try:
+            action_api.write_property(owner, path, int(index), value)
+        except (ValueError, AttributeError, TypeError, KeyError):
+            continue                                  # the key or bone is gone
+    action[STATIC_PROP] = json.dumps(record)
 
 
 def used_high_level(stream: FapStream) -> set[int]:
@@ -289,8 +399,19 @@ def baked_action(mesh):
     return None
 
 
+def set_influence(mesh, influence: float, armature=None) -> None:
+    """The influence of the head's bake strips (shape keys and bones alike)."""
+    if armature is None and rigmap.has_map(mesh):
+        armature = bpy.data.objects.get(rigmap.load_map(mesh).armature or "")
+    for id_block in (mesh.data.shape_keys, armature):
+        strip = action_api.bake_strip(id_block)
+        if strip is not None:
+            action_api.set_influence(strip, influence)
+
+
 def clear(mesh, armature=None) -> bool:
-    """Remove the baked animation from the rig and reset its FAP keys and bones to rest."""
+    """Remove what the bake made on the rig: its strips, its action (and the tracks only it
+    needs); the channels it drove get back the values they had before. Nothing else changes."""
     action = baked_action(mesh)
     if action is None:
         return False
@@ -300,15 +421,9 @@ def clear(mesh, armature=None) -> bool:
     for id_block in (mesh.data.shape_keys, armature):
         if id_block is not None:
             action_api.unassign(id_block, action)
-    key = mesh.data.shape_keys
-    for name in fmap.key_names():
-        if key is not None and name in key.key_blocks:
-            key.key_blocks[name].value = 0.0
-    for bone in fmap.bone_names():
-        pb = armature.pose.bones.get(bone) if armature is not None else None
-        if pb is not None:
-            pb.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
-            pb.location = (0.0, 0.0, 0.0)
+            slot = action_api.find_slot(action, id_block)
+            if slot is not None:
+                _restore_static(action, id_block, slot)
     bpy.data.actions.remove(action)
     if ACTION_PROP in mesh:
         del mesh[ACTION_PROP]

@@ -3,9 +3,10 @@
 ``blender -b scene.blend -c fdl bake MAIN.fdl --rig OBJECT [--render DIR] [--frames A:B:STEP]``
 (the extension's registered command) and ``python -m fdl_addon bake MAIN.fdl --rig RIG.blend
 --out OUT.blend [--render DIR] [--frames A:B:STEP]`` (the ``bpy`` module) both end up in
-:func:`run_job`. ``--rig`` takes a ``.blend`` file to open or the name of an object (the head mesh
-or its armature) in the file already open. Exit codes: 0 done, 2 bad input (one line on stderr),
-1 anything else.
+:func:`run_job`, which runs the operators' own :mod:`.pipeline`. The scene keeps its frame rate and
+range unless ``--fit-scene`` is given. ``--rig`` takes a ``.blend`` file to open or the name of an
+object (the head mesh or its armature) in the file already open. Exit codes: 0 done, 2 bad input
+(one line on stderr), 1 anything else.
 """
 
 from __future__ import annotations
@@ -82,9 +83,13 @@ def add_job_arguments(parser: argparse.ArgumentParser, out_required: bool) -> No
     parser.add_argument("--resolution", default="320x320", help="render size, WxH (default 320x320)")
     parser.add_argument("--engine", choices=sorted(render.ENGINES), default="workbench",
                         help="render engine (default workbench; cycles renders a few samples on the CPU)")
-    parser.add_argument("--fps", type=float, help="frame rate (default: the scene's or the file's)")
+    parser.add_argument("--fps", type=float, help="frame rate the engine renders at (default: the FDL scene's "
+                                                  "or the file's); the bake still plays at the scene's")
     parser.add_argument("--seed", type=int, help="random seed for the FDL scene")
     parser.add_argument("--start-frame", type=int, default=1, help="first frame of the bake (default 1)")
+    parser.add_argument("--fit-scene", action="store_true",
+                        help="set the scene's frame rate, frame range and sync mode to the animation's "
+                             "(default: keep the scene's; the animation is resampled to its frame rate)")
 
 
 def build_parser(prog: str, out_required: bool) -> OneLineParser:
@@ -132,7 +137,8 @@ def run_job(args, log=print) -> JobResult:
         object_name = args.rig
     mesh, armature = rigmap.find_rig(None, object_name)
     scene = bpy.context.scene
-    outcome = pipeline.apply(prepared, mesh, armature, scene=scene, start_frame=args.start_frame)
+    outcome = pipeline.apply(prepared, mesh, armature, scene=scene, start_frame=args.start_frame,
+                             fit_scene=args.fit_scene)
     log(outcome.summary())
     for warning in outcome.warnings:
         print(f"warning: {warning}", file=sys.stderr)

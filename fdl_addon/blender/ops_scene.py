@@ -3,15 +3,19 @@ export ``.fap``, generate FAP shape keys, and mark feature points.
 
 Each one is a thin wrapper over the Blender layer's functions (:mod:`.pipeline`, :mod:`.fapio`,
 :mod:`.shapekeys`). Baking from the UI runs the engine on a worker thread (:class:`BakeTask`:
-the engine touches no Blender data) and bakes on the main thread when it is done; from scripts
-and in the background (``execute``) it runs in one go.
+the engine touches no Blender data) and bakes on the main thread when it is done, onto the head and
+with the settings captured when it started (:class:`BakeTarget`); Esc stops the worker. From scripts
+and in the background (``execute``) it runs in one go. Every operator that changes the file is
+undoable (``'UNDO'``).
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
 import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import bmesh
@@ -20,7 +24,7 @@ from bpy.props import BoolProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..engine.errors import FDLInputError
-from . import bake, jobs, pipeline, rigmap
+from . import action_api, bake, pipeline, rigmap
 from .opsutil import FDLOperator, head_of, mapped_head_reason, scene_file_reason, scene_path, settings
 
 
@@ -28,12 +32,40 @@ def _bake_reason(context) -> str | None:
     return scene_file_reason(context) or mapped_head_reason(context)
 
 
-def _finish_bake(context, prepared) -> pipeline.Outcome:
+class BakeCancelled(Exception):
+    """Raised inside the worker thread to stop the engine when the user cancels the bake."""
+
+
+@dataclass(frozen=True)
+class BakeTarget:
+    """What a bake works on, captured when it starts: the head (by name) and its settings, so that
+    a change of the active head while the engine runs changes nothing."""
+
+    head: str
+    source: Path
+    start_frame: int
+    fit_scene: bool
+    influence: float
+
+    @classmethod
+    def capture(cls, context, source: str | Path | None = None) -> BakeTarget:
+        s = settings(context)
+        head = head_of(context)
+        return cls(head.name, Path(source) if source is not None else scene_path(context), int(s.start_frame),
+                   bool(s.fit_scene), float(head.fdl.influence))
+
+
+def _finish_bake(context, target: BakeTarget, prepared) -> pipeline.Outcome:
+    head = bpy.data.objects.get(target.head)
+    if head is None:
+        raise FDLInputError(f"the head {target.head!r} was removed while its bake ran")
+    mesh, armature = rigmap.find_rig(head)
+    outcome = pipeline.apply(prepared, mesh, armature, scene=context.scene, start_frame=target.start_frame,
+                             fit_scene=target.fit_scene, influence=target.influence)
     s = settings(context)
-    mesh, armature = rigmap.find_rig(head_of(context))
-    outcome = pipeline.apply(prepared, mesh, armature, scene=context.scene, start_frame=s.start_frame)
     s.last_report = outcome.summary()
-    if s.storyboard_path != s.fdl_path and prepared.source.suffix.lower() in jobs.FDL_SUFFIXES:
+    if (head_of(context) == head and s.storyboard_path != s.fdl_path
+            and prepared.source.suffix.lower() in pipeline.FDL_SUFFIXES):
         from .ops_storyboard import load_storyboards
 
         load_storyboards(context)
@@ -42,24 +74,41 @@ def _finish_bake(context, prepared) -> pipeline.Outcome:
 
 class BakeTask:
     """The engine half of a bake on a worker thread; :meth:`step` is the per-tick logic (called
-    from the modal operator's timer, or by hand where no timer runs)."""
+    from the modal operator's timer, or by hand where no timer runs), :meth:`cancel` stops it."""
 
-    def __init__(self, source: Path):
-        self.source = source
+    def __init__(self, target: BakeTarget):
+        self.target = target
         self.prepared = None
         self.error: BaseException | None = None
+        self.cancelled = False
         self.started = time.monotonic()
         self._thread = threading.Thread(target=self._run, name="fdl-bake", daemon=True)
 
     def _run(self) -> None:
         try:
-            self.prepared = pipeline.prepare(self.source)
+            prepared = pipeline.prepare(self.target.source)
+            if not self.cancelled:
+                self.prepared = prepared
         except BaseException as exc:  # noqa: BLE001  (handed to the main thread)
             self.error = exc
 
     def start(self) -> BakeTask:
         self._thread.start()
         return self
+
+    @property
+    def running(self) -> bool:
+        return self._thread.is_alive()
+
+    def cancel(self, wait: float = 0.0) -> None:
+        """Stop the worker: the engine is pure Python, so an exception raised in its thread ends it
+        at its next step (a C call in progress finishes first). Its result, if any, is dropped."""
+        self.cancelled = True
+        ident = self._thread.ident
+        if self._thread.is_alive() and ident is not None:
+            ctypes.pythonapi.PyThreadState_SetAsyncExc(ctypes.c_ulong(ident), ctypes.py_object(BakeCancelled))
+        if wait:
+            self._thread.join(wait)
 
     def progress(self) -> float:
         """0..1: the engine reports no progress of its own, so this creeps towards 0.9 with time."""
@@ -68,13 +117,15 @@ class BakeTask:
         return 0.05 + 0.85 * (1.0 - math.exp(-(time.monotonic() - self.started) / 4.0))
 
     def step(self, context) -> tuple[str, pipeline.Outcome | None]:
-        """('RUNNING', None) while the engine works; then ('DONE', outcome) after baking on this
-        (main) thread. Errors are raised here, on the main thread."""
+        """('RUNNING', None) while the engine works; ('CANCELLED', None) once cancelled; then
+        ('DONE', outcome) after baking on this (main) thread. Errors are raised here."""
+        if self.cancelled:
+            return "CANCELLED", None
         if self._thread.is_alive():
             return "RUNNING", None
         if self.error is not None:
             raise self.error
-        return "DONE", _finish_bake(context, self.prepared)
+        return "DONE", _finish_bake(context, self.target, self.prepared)
 
 
 class FDL_OT_bake(FDLOperator, bpy.types.Operator):
@@ -93,8 +144,8 @@ class FDL_OT_bake(FDLOperator, bpy.types.Operator):
 
     def execute(self, context):
         def work():
-            prepared = pipeline.prepare(scene_path(context))
-            outcome = _finish_bake(context, prepared)
+            target = BakeTarget.capture(context)
+            outcome = _finish_bake(context, target, pipeline.prepare(target.source))
             self.report_warnings(outcome.warnings)
             return outcome.summary()
         return self.guarded(work)
@@ -102,13 +153,14 @@ class FDL_OT_bake(FDLOperator, bpy.types.Operator):
     def invoke(self, context, event):
         if bpy.app.background or context.window is None:
             return self.execute(context)
-        self._task = BakeTask(scene_path(context)).start()
+        self._task = BakeTask(BakeTarget.capture(context)).start()
         FDL_OT_bake.running = True
         wm = context.window_manager
         self._timer = wm.event_timer_add(0.1, window=context.window)
         wm.modal_handler_add(self)
         wm.progress_begin(0, 100)
-        context.workspace.status_text_set(f"FDL: running {self._task.source.name}... (Esc to cancel)")
+        context.workspace.status_text_set(f"FDL: running {self._task.target.source.name} for "
+                                          f"{self._task.target.head}... (Esc to cancel)")
         return {"RUNNING_MODAL"}
 
     def _end(self, context) -> None:
@@ -120,8 +172,9 @@ class FDL_OT_bake(FDLOperator, bpy.types.Operator):
 
     def modal(self, context, event):
         if event.type == "ESC":
-            self._end(context)          # the worker finishes on its own; its result is dropped
-            self.report({"WARNING"}, "Bake cancelled: the head was left as it was")
+            self._task.cancel()
+            self._end(context)
+            self.report({"WARNING"}, f"Bake cancelled: {self._task.target.head} was left as it was")
             return {"CANCELLED"}
         if event.type != "TIMER":
             return {"PASS_THROUGH"}
@@ -162,6 +215,30 @@ class FDL_OT_clear(FDLOperator, bpy.types.Operator):
                             if pipeline.clear(context.scene, head) else None)
 
 
+class FDL_OT_add_tweak_layer(FDLOperator, bpy.types.Operator):
+    """Add an NLA track "FDL tweak" above the head's bake for hand corrections that rebakes keep"""
+
+    bl_idname = "fdl.add_tweak_layer"
+    bl_label = "Add Tweak Layer"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def disabled_reason(cls, context):
+        reason = mapped_head_reason(context)
+        if reason is None and bake.baked_action(head_of(context)) is None:
+            reason = f"{head_of(context).name} has no bake to tweak yet"
+        return reason
+
+    def execute(self, context):
+        def work():
+            mesh, armature = rigmap.find_rig(head_of(context))
+            first, last = (int(x) for x in bake.baked_action(mesh)["fdl_frames"])
+            layers = [action_api.add_tweak_layer(block, first, last).name
+                      for block in (mesh.data.shape_keys, armature) if block is not None]
+            return f"tweak layer(s) {', '.join(layers)} above the bake of {mesh.name}"
+        return self.guarded(work)
+
+
 class FDL_OT_choose_scene(FDLOperator, bpy.types.Operator, ImportHelper):
     """Choose the FDL scene file to animate and load its storyboards"""
 
@@ -198,7 +275,8 @@ class FDL_OT_import_fap(FDLOperator, bpy.types.Operator, ImportHelper):
         def work():
             if Path(self.filepath).suffix.lower() != ".fap":
                 raise FDLInputError("expected an MPEG-4 FAP file (.fap)", self.filepath)
-            outcome = _finish_bake(context, pipeline.prepare(self.filepath))
+            target = BakeTarget.capture(context, self.filepath)
+            outcome = _finish_bake(context, target, pipeline.prepare(self.filepath))
             self.report_warnings(outcome.warnings)
             return outcome.summary()
         return self.guarded(work)
@@ -307,8 +385,8 @@ class FDL_OT_mark_feature_point(FDLOperator, bpy.types.Operator):
 
 # ------------------------------------------------------------------------------------------------
 # Registration
-classes = (FDL_OT_choose_scene, FDL_OT_bake, FDL_OT_clear, FDL_OT_import_fap, FDL_OT_export_fap,
-           FDL_OT_generate_shape_keys, FDL_OT_mark_feature_point)
+classes = (FDL_OT_choose_scene, FDL_OT_bake, FDL_OT_clear, FDL_OT_add_tweak_layer, FDL_OT_import_fap,
+           FDL_OT_export_fap, FDL_OT_generate_shape_keys, FDL_OT_mark_feature_point)
 
 
 register, unregister = bpy.utils.register_classes_factory(classes)

@@ -15,6 +15,7 @@ import bpy
 
 from ..engine.errors import FDLInputError
 from . import rigmap
+from .props import active_head
 
 
 def settings(context):
@@ -23,11 +24,7 @@ def settings(context):
 
 def head_of(context):
     """The head to work on: the panel's chosen head, else the active object when it is a mesh."""
-    chosen = settings(context).head if context.scene is not None else None
-    if chosen is not None:
-        return chosen
-    obj = context.active_object
-    return obj if obj is not None and obj.type == "MESH" else None
+    return active_head(context.scene) if context.scene is not None else None
 
 
 def mapped_head_reason(context) -> str | None:

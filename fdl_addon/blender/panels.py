@@ -1,6 +1,7 @@
-"""The "FDL" tab of the 3D View sidebar: scene and head, bake, ``.fap`` files, rig tools and the
-storyboard editor. Panels only draw; every action is an operator (see :mod:`.ops_scene`,
-:mod:`.ops_storyboard`), which greys itself out with its reason when it cannot run.
+"""The "FDL" tab of the 3D View sidebar: the head and its own settings (FDL scene, start frame,
+influence), bake, ``.fap`` files, rig tools and the storyboard editor. Panels only draw; every action
+is an operator (see :mod:`.ops_scene`, :mod:`.ops_storyboard`), which greys itself out with its
+reason when it cannot run.
 """
 
 from __future__ import annotations
@@ -37,11 +38,17 @@ class FDL_PT_main(_FDLPanel, bpy.types.Panel):
             box = layout.box()
             box.label(text=f"{head.name} has no FAP map", icon="INFO")
             box.operator("fdl.generate_shape_keys", icon="SHAPEKEY_DATA")
+        if head is not None:
+            layout.label(text=f"Settings of {head.name}", icon="OBJECT_DATA")
         layout.prop(s, "start_frame")
+        if head is not None:
+            layout.prop(head.fdl, "influence", slider=True)
+        layout.prop(s, "fit_scene")
         row = layout.row(align=True)
         row.scale_y = 1.4
         row.operator("fdl.bake", icon="RENDER_ANIMATION")
         row.operator("fdl.clear", icon="X", text="")
+        layout.operator("fdl.add_tweak_layer", icon="NLA")
         if s.last_report:
             layout.label(text=s.last_report, icon="CHECKMARK")
 

@@ -1,9 +1,10 @@
-"""One bake, from an input file to an animated head with its speech in the timeline.
+"""The one bake path, from an input file to an animated head with its speech in the timeline,
+shared by the operators and both command lines.
 
 Split in two so that the operators can run the slow half off Blender's main thread:
 :func:`prepare` runs the engine (FDL scene -> FAP stream, or a ``.fap`` file read) and touches no
-Blender data; :func:`apply` bakes the stream onto the head and places or removes the speech strip
-on the main thread. :func:`bake_source` does both, for the command line and scripts.
+Blender data; :func:`apply` bakes the stream onto one head and places or removes that head's speech
+strip, on the main thread. :func:`clear` undoes :func:`apply` for one head.
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ from pathlib import Path
 
 from ..engine.errors import FDLInputError
 from ..engine.stream import FapStream
-from . import bake, jobs, rigmap, sound
+from . import bake, fapio, rigmap, sound
+
+FDL_SUFFIXES = (".fdl", ".lua")
 
 
 @dataclass
@@ -24,7 +27,6 @@ class Prepared:
     source: Path
     stream: FapStream
     speech: Path | None = None
-    scene_fps: float | None = None
 
 
 @dataclass
@@ -46,41 +48,44 @@ def prepare(source: str | os.PathLike, fps: float | None = None, seed: int | Non
     """Run the engine on ``source`` (``.fdl``/``.lua`` scene or ``.fap`` file). Pure Python: safe
     to call from a worker thread."""
     path = Path(source).expanduser()
-    if path.is_file() and path.suffix.lower() in jobs.FDL_SUFFIXES:
+    if not path.is_file():
+        raise FDLInputError("input file not found", path)
+    suffix = path.suffix.lower()
+    if suffix in FDL_SUFFIXES:
         from ..engine.fdl import load_scene
         from ..engine.scene import render_scene
 
         scene = load_scene(path)
         stream = render_scene(scene, fps=fps, seed=seed)
         speech = scene.speech.sound if scene.speech is not None else None
-        return Prepared(path.resolve(), stream, speech, scene.fps)
-    return Prepared(path.resolve(), jobs.load_stream(path, fps, seed))
+        return Prepared(path.resolve(), stream, speech)
+    if suffix == ".fap":
+        stream = fapio.read_for_bake(path)
+        if fps and abs(fps - stream.fps) > 1e-9:
+            stream = stream.resample(fps)
+        return Prepared(path.resolve(), stream)
+    raise FDLInputError(f"expected an FDL scene (.fdl) or a FAP file (.fap), got {path.suffix or 'no suffix'!r}",
+                        path)
 
 
-def apply(prepared: Prepared, mesh, armature=None, *, scene, start_frame: int = 1) -> Outcome:
-    """Bake a prepared stream onto ``mesh`` (and ``armature``) in ``scene``; the speech strip
-    follows the bake (placed on ``start_frame``, or removed when the input has no speech)."""
-    report = bake.bake(prepared.stream, mesh, armature, scene=scene, start_frame=start_frame)
+def apply(prepared: Prepared, mesh, armature=None, *, scene, start_frame: int = 1, fit_scene: bool = False,
+          influence: float = 1.0) -> Outcome:
+    """Bake a prepared stream onto ``mesh`` (and ``armature``) in ``scene``; the head's speech strip
+    follows the bake (placed on ``start_frame``, or removed when the input has no speech). Other
+    heads, their strips and the scene's timing (unless ``fit_scene``) are left alone."""
+    report = bake.bake(prepared.stream, mesh, armature, scene=scene, start_frame=start_frame,
+                       fit_scene=fit_scene, influence=influence)
     strip_name = None
     if prepared.speech is not None:
-        strip_name = sound.place_speech(scene, prepared.speech, start_frame).name
+        strip_name = sound.place_speech(scene, prepared.speech, start_frame, mesh.name).name
     else:
-        sound.remove_speech(scene)
+        sound.remove_speech(scene, mesh.name)
     return Outcome(report, strip_name, list(report.warnings))
 
 
-def bake_source(source, mesh=None, *, object_name: str | None = None, scene, fps: float | None = None,
-                seed: int | None = None, start_frame: int = 1) -> Outcome:
-    """Prepare and apply in one go; ``mesh`` None picks the only head of the file (see
-    :func:`.rigmap.find_rig`)."""
-    prepared = prepare(source, fps, seed)
-    mesh, armature = rigmap.find_rig(mesh, object_name)
-    return apply(prepared, mesh, armature, scene=scene, start_frame=start_frame)
-
-
 def clear(scene, mesh) -> bool:
-    """Remove the head's baked animation and the speech strip; False when nothing was baked."""
+    """Remove the head's bake and its speech strip; False when nothing was baked."""
     if not rigmap.has_map(mesh):
         raise FDLInputError(f"object {mesh.name!r} has no FAP map, so it carries no bake")
     removed = bake.clear(mesh)
-    return bool(sound.remove_speech(scene)) or removed
+    return bool(sound.remove_speech(scene, mesh.name)) or removed

@@ -1,7 +1,10 @@
-"""The add-on's settings stored in the .blend: ``Scene.fdl`` (scene file, head, storyboards).
+"""The add-on's settings stored in the .blend: ``Object.fdl`` (each head's own FDL scene, start
+frame and bake influence) and ``Scene.fdl`` (the chosen head, storyboards).
 
-:class:`FDL_SceneSettings` holds the chosen FDL scene and head, and the expression and eye
-storyboards being edited as collections of :class:`FDL_ExpressionItem` / :class:`FDL_EyeItem`.
+:class:`FDL_HeadSettings` holds one head's settings, so several characters in one scene keep theirs;
+``Scene.fdl.fdl_path`` and ``Scene.fdl.start_frame`` read and write the active head's
+(:func:`active_head`). :class:`FDL_SceneSettings` also holds the expression and eye storyboards
+being edited as collections of :class:`FDL_ExpressionItem` / :class:`FDL_EyeItem`.
 :func:`storyboard_to_items` and :func:`items_to_storyboard` convert between those and the
 engine's storyboard entries.
 """
@@ -105,14 +108,82 @@ def _head_poll(self, obj):
     return obj.type == "MESH"
 
 
-class FDL_SceneSettings(bpy.types.PropertyGroup):
-    """The FDL scene baked in this Blender scene, its head, and the storyboards being edited."""
+def active_head(scene):
+    """The head the panel and operators work on: the scene's chosen head, else the active object of
+    the current view layer when it is a mesh (``None`` when neither)."""
+    chosen = scene.fdl.head
+    if chosen is not None:
+        return chosen
+    context = bpy.context
+    obj = context.view_layer.objects.active if context.scene == scene and context.view_layer else None
+    return obj if obj is not None and obj.type == "MESH" else None
 
-    fdl_path: StringProperty(name="FDL Scene", description="The FDL (Lua) scene file to animate",
+
+def _update_influence(self, context):
+    from . import bake
+
+    head = self.id_data
+    if head is not None and head.type == "MESH" and rigmap.has_map(head):
+        bake.set_influence(head, self.influence)
+
+
+class FDL_HeadSettings(bpy.types.PropertyGroup):
+    """One head's own bake settings (``Object.fdl``): its FDL scene, start frame and influence.
+    A head takes the scene's settings until it is given its own (``configured``)."""
+
+    fdl_path: StringProperty(name="FDL Scene", description="The FDL (Lua) scene file this head plays",
                              subtype="FILE_PATH")
+    start_frame: IntProperty(name="Start Frame", description="Frame this head's animation starts on", default=1)
+    influence: FloatProperty(name="Influence", description="How strongly the bake plays beneath the "
+                             "animator's own animation", default=1.0, min=0.0, max=1.0, update=_update_influence)
+    configured: BoolProperty(name="Own Settings", default=False, options={"HIDDEN"})
+
+
+def _head_settings(settings):
+    """The active head's settings, or ``None`` when no head is chosen or active."""
+    head = active_head(settings.id_data)
+    return head.fdl if head is not None else None
+
+
+def _setting(name: str) -> dict:
+    """get/set for a scene setting that stands for the active head's own (the scene's default
+    when there is no head, or the head has none of its own yet)."""
+    default = "default_" + name
+
+    def get(self):
+        own = _head_settings(self)
+        return getattr(own if own is not None and own.configured else self, default)
+
+    def set_(self, value):
+        own = _head_settings(self)
+        if own is None:
+            setattr(self, default, value)
+            return
+        if not own.configured:
+            for other in ("fdl_path", "start_frame"):
+                setattr(own, other, getattr(self, "default_" + other))
+            own.configured = True
+        setattr(own, name, value)
+    return {"get": get, "set": set_}
+
+
+class FDL_SceneSettings(bpy.types.PropertyGroup):
+    """The FDL settings of a Blender scene: the chosen head, the active head's FDL scene and start
+    frame (stored on the head, see :class:`FDL_HeadSettings`), and the storyboards being edited."""
+
     head: PointerProperty(name="Head", type=bpy.types.Object, poll=_head_poll,
                           description="The head mesh to animate (a mesh with a FAP map)")
-    start_frame: IntProperty(name="Start Frame", description="Frame the animation starts on", default=1)
+    fdl_path: StringProperty(name="FDL Scene", description="The FDL (Lua) scene file the head plays",
+                             subtype="FILE_PATH", **_setting("fdl_path"))
+    start_frame: IntProperty(name="Start Frame", description="Frame the head's animation starts on",
+                             **_setting("start_frame"))
+    default_fdl_path: StringProperty(name="Default FDL Scene", subtype="FILE_PATH", options={"HIDDEN"},
+                                     description="The FDL scene of heads without settings of their own")
+    default_start_frame: IntProperty(name="Default Start Frame", default=1, options={"HIDDEN"})
+    fit_scene: BoolProperty(name="Fit Scene to Animation", default=False,
+                            description="Let a bake or .fap import set the scene's frame rate, frame range "
+                                        "and sync mode to the animation's (otherwise the animation is "
+                                        "resampled to the scene's frame rate)")
     expressions: CollectionProperty(type=FDL_ExpressionItem)
     expression_index: IntProperty(name="Active Expression", default=0)
     eyes: CollectionProperty(type=FDL_EyeItem)
@@ -178,16 +249,18 @@ def items_to_storyboard(settings) -> tuple[list[ExpressionEntry], list[EyeEntry]
 
 # ------------------------------------------------------------------------------------------------
 # Registration
-classes = (FDL_ExpressionItem, FDL_EyeItem, FDL_SceneSettings)
+classes = (FDL_ExpressionItem, FDL_EyeItem, FDL_HeadSettings, FDL_SceneSettings)
 
 
 def register() -> None:
     for cls in classes:
         bpy.utils.register_class(cls)
+    bpy.types.Object.fdl = PointerProperty(type=FDL_HeadSettings)
     bpy.types.Scene.fdl = PointerProperty(type=FDL_SceneSettings)
 
 
 def unregister() -> None:
     del bpy.types.Scene.fdl
+    del bpy.types.Object.fdl
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)

@@ -307,10 +307,15 @@ def load_map(obj) -> FapMap:
     return FapMap.from_json(str(obj[MAP_PROP]), f"object {obj.name!r} property {MAP_PROP!r}")
 
 
+def text_name(obj) -> str:
+    """Name of the Text datablock mirroring the object's map (edits to it take effect on a bake)."""
+    return f"{obj.name}.fapmap.json"
+
+
 def write_text(obj, fmap: FapMap | None = None):
     """Mirror the map into the Text datablock ``<object>.fapmap.json`` (created or replaced)."""
     fmap = fmap or load_map(obj)
-    name = f"{obj.name}.fapmap.json"
+    name = text_name(obj)
     text = bpy.data.texts.get(name) or bpy.data.texts.new(name)
     text.clear()
     text.write(fmap.to_json() + "\n")

@@ -1,8 +1,9 @@
-"""Speech in the timeline: the scene's recording as a sound strip in the sequencer.
+"""Speech in the timeline: each head's recording as a sound strip of its own in the sequencer.
 
-A bake of a scene with speech places the ``.wav`` on the frame the animation starts and replaces
-the strip an earlier bake added (strips carry the custom property :data:`STRIP_PROP`); a bake
-without speech removes it. Playback is set to follow the audio so lips and sound stay in sync.
+A bake of a scene with speech places the ``.wav`` on the frame the head's animation starts, on the
+lowest channel where it overlaps no other strip, and replaces the strip that head's earlier bake
+added (strips carry the custom property :data:`STRIP_PROP` naming their head); a bake without
+speech removes it. Other heads' strips, and the scene's sync mode, are never touched.
 """
 
 from __future__ import annotations
@@ -14,33 +15,34 @@ import bpy
 
 from ..engine.errors import AudioError
 
-#: Custom property marking the sound strip the add-on placed.
+#: Custom property on a sound strip the add-on placed: the name of the head it speaks for.
 STRIP_PROP = "fdl_speech"
 STRIP_NAME = "FDL speech"
 
 
-def speech_strips(scene) -> list:
-    """The strips an earlier bake placed."""
+def speech_strips(scene, head: str | None = None) -> list:
+    """The strips the add-on placed (only ``head``'s when a head name is given)."""
     editor = scene.sequence_editor
     if editor is None:
         return []
-    return [s for s in editor.strips_all if s.get(STRIP_PROP)]
+    return [s for s in editor.strips_all if s.get(STRIP_PROP) and (head is None or s.get(STRIP_PROP) == head)]
 
 
-def _free_channel(editor, start: int, end: int) -> int:
-    """The lowest channel with nothing overlapping frames ``start``..``end``."""
+def _free_channel(editor, strip) -> int:
+    """The lowest channel where ``strip`` overlaps no other strip."""
+    start, end = strip.frame_final_start, strip.frame_final_end
     busy = {s.channel for s in editor.strips_all
-            if s.frame_final_start < end and s.frame_final_end > start}
+            if s != strip and s.frame_final_start < end and s.frame_final_end > start}
     channel = 1
     while channel in busy:
         channel += 1
     return channel
 
 
-def remove_speech(scene) -> int:
-    """Remove the strips the add-on placed (and their sound datablocks when nothing else uses
-    them); returns how many went."""
-    strips = speech_strips(scene)
+def remove_speech(scene, head: str) -> int:
+    """Remove the strips the add-on placed for ``head`` (and their sound datablocks when nothing
+    else uses them); returns how many went."""
+    strips = speech_strips(scene, head)
     sounds = {s.sound for s in strips if getattr(s, "sound", None) is not None}
     editor = scene.sequence_editor
     for strip in strips:
@@ -51,19 +53,19 @@ def remove_speech(scene) -> int:
     return len(strips)
 
 
-def place_speech(scene, wav: str | os.PathLike, start_frame: int):
-    """Put ``wav`` in the sequencer on ``start_frame``, replacing the strip placed before; the
-    scene's frame rate must already be the animation's (the strip length follows from it)."""
+def place_speech(scene, wav: str | os.PathLike, start_frame: int, head: str):
+    """Put ``wav`` in the sequencer on ``start_frame`` for ``head``, replacing that head's strip.
+    Blender sizes the strip from the scene's frame rate, so it stays in sync with a bake at it."""
     path = Path(wav)
     if not path.is_file():
         raise AudioError("speech recording not found", path)
-    remove_speech(scene)
+    remove_speech(scene, head)
     editor = scene.sequence_editor or scene.sequence_editor_create()
-    channel = _free_channel(editor, start_frame, start_frame + 1)
+    top = max((s.channel for s in editor.strips_all), default=0) + 1
     try:
-        strip = editor.strips.new_sound(STRIP_NAME, str(path), channel, int(start_frame))
+        strip = editor.strips.new_sound(f"{STRIP_NAME} {head}", str(path), min(top, 128), int(start_frame))
     except RuntimeError as exc:
         raise AudioError(f"Blender cannot load the recording: {str(exc).strip()}", path) from None
-    strip[STRIP_PROP] = True
-    scene.sync_mode = "AUDIO_SYNC"
+    strip[STRIP_PROP] = head
+    strip.channel = _free_channel(editor, strip)
     return strip

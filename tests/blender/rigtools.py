@@ -21,9 +21,10 @@ def open_rig(name: str):
     return rigmap.find_rig(None)
 
 
-def stream_of(frames: list[dict], fps: float = 25.0, name: str = "test") -> FapStream:
+def stream_of(frames: list[dict], fps: float = 24.0, name: str = "test") -> FapStream:
     """A stream with one frame per dict of ``{fap number: value}``; every FAP used anywhere is
-    masked in every frame."""
+    masked in every frame. The default rate is the bundled rigs' scene rate (24 fps), so a bake
+    plays the frames as given, without resampling."""
     values = np.zeros((len(frames), 68))
     for i, frame in enumerate(frames):
         for number, value in frame.items():

@@ -1,10 +1,15 @@
 """The baker's output: one named action with a KEY slot (shape keys on the Key datablock) and an
-OBJECT slot (bones on the armature), a key per frame, scene timing from the stream, rebakes that
-replace only what the baker wrote, clamping and unmapped FAPs reported once."""
+OBJECT slot (bones on the armature), a key per frame, played from the ``FDL bake`` NLA track beneath
+the animator's action; the scene's timing kept (the stream resampled to it) unless asked to fit;
+rebakes that replace only what the baker wrote; bones driven in their own rotation mode; clamping,
+unmapped FAPs and overriding drivers reported once."""
+
+import math
 
 import bpy
 import numpy as np
 import pytest
+from mathutils import Euler, Quaternion
 from rigtools import open_rig, stream_of
 
 from fdl_addon.blender import action_api, bake
@@ -20,11 +25,15 @@ def test_shape_keys_go_on_the_key_datablock_and_bones_on_the_armature():
     mesh, armature = open_rig("long")
     report = bake.bake(stream_of(FRAMES), mesh, armature)
     key = mesh.data.shape_keys
-    action = key.animation_data.action
-    assert action.name == "FDL LongHead" == report.action
-    assert key.animation_data.action_slot.target_id_type == "KEY"
-    assert armature.animation_data.action == action
-    assert armature.animation_data.action_slot.target_id_type == "OBJECT"
+    for block, id_type in ((key, "KEY"), (armature, "OBJECT")):
+        ad = block.animation_data
+        assert ad.action is None                              # the active slot stays the animator's
+        (track,) = ad.nla_tracks
+        assert track.name == action_api.NLA_TRACK
+        (strip,) = track.strips
+        assert strip.action.name == "FDL LongHead" == report.action
+        assert strip.action_slot.target_id_type == id_type
+        assert (strip.frame_start, strip.frame_end) == (1, 12)
     assert mesh.animation_data is None                       # the mesh object itself is untouched
     key_curves = curves(action_api.baked_channelbag(key))
     path = 'key_blocks["FAP_31_raise_l_i_eyebrow"].value'
@@ -38,15 +47,34 @@ def test_shape_keys_go_on_the_key_datablock_and_bones_on_the_armature():
             assert (f'pose.bones["{bone}"].rotation_quaternion', i) in bone_curves
     assert not any("eye.R" in p for p, _ in bone_curves)      # FAP 24 is not in the stream
     assert report.keyframes == report.curves * 12
+    bpy.context.scene.frame_set(12)                           # and the NLA plays it
+    assert key.key_blocks["FAP_31_raise_l_i_eyebrow"].value == pytest.approx(values[-1], abs=1e-5)
 
 
-def test_scene_frame_rate_and_range_follow_the_stream():
+def test_the_scene_keeps_its_timing_and_the_stream_keeps_its_seconds():
     mesh, armature = open_rig("long")
     scene = bpy.context.scene
-    bake.bake(stream_of(FRAMES[:7], fps=29.97), mesh, armature, start_frame=10)
+    scene.render.fps, scene.render.fps_base, scene.frame_start, scene.frame_end = 24, 1.0, 1, 250
+    scene.sync_mode = "NONE"
+    ramp = [{31: 10 * i} for i in range(60)]                  # 2 s at 30 fps, FAP 31 = 300 per second
+    report = bake.bake(stream_of(ramp, fps=30.0), mesh, armature, start_frame=10)
+    assert (scene.render.fps, scene.render.fps_base, scene.frame_start, scene.frame_end, scene.sync_mode) == \
+        (24, 1.0, 1, 250, "NONE")
+    assert report.fps == 24 and (report.frame_start, report.frame_end) == (10, 10 + 48 - 1)
+    fc = curves(action_api.baked_channelbag(mesh.data.shape_keys))[('key_blocks["FAP_31_raise_l_i_eyebrow"].value', 0)]
+    _, weights = action_api.read_fcurve(fc)
+    # one second in (scene frame 10 + 24) the eyebrow is where the 30 fps stream had it at frame 30;
+    # the last scene frame, 47/24 s in, falls on stream frame 58.75
+    assert weights[24] == pytest.approx(weights[-1] * 300 / 587.5, rel=0.01)
+
+
+def test_fit_scene_makes_the_scene_follow_the_stream():
+    mesh, armature = open_rig("long")
+    scene = bpy.context.scene
+    bake.bake(stream_of(FRAMES[:7], fps=29.97), mesh, armature, start_frame=10, fit_scene=True)
     assert scene.render.fps == 30
     assert scene.render.fps / scene.render.fps_base == pytest.approx(29.97)
-    assert (scene.frame_start, scene.frame_end) == (10, 16)
+    assert (scene.frame_start, scene.frame_end, scene.sync_mode) == (10, 16, "AUDIO_SYNC")
 
 
 def test_rebaking_replaces_only_what_the_baker_wrote():
@@ -59,9 +87,8 @@ def test_rebaking_replaces_only_what_the_baker_wrote():
     armature.animation_data.action = theirs
     armature.animation_data.action_slot = slot
 
-    first = bake.bake(stream_of(FRAMES), mesh, armature)
+    bake.bake(stream_of(FRAMES), mesh, armature)
     assert armature.animation_data.action == theirs          # still the animator's
-    assert first.placement == "nla" and any("NLA" in w for w in first.warnings)
     assert len(bag.fcurves) == 1 and action_api.baked_channelbag(armature) is not None
 
     second = bake.bake(stream_of([{31: 100 * i} for i in range(5)]), mesh, armature)
@@ -72,6 +99,45 @@ def test_rebaking_replaces_only_what_the_baker_wrote():
     assert action_api.baked_channelbag(armature).fcurves.__len__() == 0
     assert second.frame_end == 5 and ours.get("fdl_faps") is not None
     assert len(bag.fcurves) == 1                                # the animator's curve survived
+    assert armature.animation_data.action == theirs and armature.animation_data.action_slot == slot
+
+
+@pytest.mark.parametrize("mode", ["XYZ", "ZXY", "AXIS_ANGLE"])
+def test_a_bone_keeps_its_rotation_mode_and_plays_the_same_rotation(mode):
+    mesh, armature = open_rig("long")
+    stream = stream_of([{48: 4000 * i, 49: -3000 * i, 50: 2000 * i} for i in range(8)])
+    bake.bake(stream, mesh, armature)
+    reference = [c.evaluate(8) for c in sorted(action_api.baked_channelbag(armature).fcurves,
+                                               key=lambda c: c.array_index)
+                 if c.data_path == 'pose.bones["head"].rotation_quaternion']
+    bake.clear(mesh, armature)
+    head = armature.pose.bones["head"]
+    head.rotation_mode = mode
+    head.rotation_euler = (0.1, 0.2, 0.3)                     # the animator's own pose values
+    bake.bake(stream, mesh, armature)
+    assert head.rotation_mode == mode
+    paths = {fc.data_path for fc in action_api.baked_channelbag(armature).fcurves if '"head"' in fc.data_path}
+    assert paths == {"pose.bones[\"head\"]." + ("rotation_axis_angle" if mode == "AXIS_ANGLE" else "rotation_euler")}
+    bpy.context.scene.frame_set(8)
+    played = head.rotation_axis_angle if mode == "AXIS_ANGLE" else head.rotation_euler
+    q = Quaternion(tuple(played)[1:], played[0]) if mode == "AXIS_ANGLE" else Euler(tuple(played), mode).to_quaternion()
+    angle = q.rotation_difference(Quaternion(reference)).angle
+    assert math.degrees(angle) < 0.01                        # the same head turn in the bone's own mode
+    bake.clear(mesh, armature)
+    assert head.rotation_mode == mode and tuple(head.rotation_euler) == pytest.approx((0.1, 0.2, 0.3))
+
+
+def test_a_driver_on_a_baked_channel_is_reported_in_one_line():
+    mesh, armature = open_rig("long")
+    key = mesh.data.shape_keys
+    fc = key.key_blocks["FAP_31_raise_l_i_eyebrow"].driver_add("value")
+    fc.driver.expression = "0.5"
+    report = bake.bake(stream_of([{31: 30 * i, 19: 10 * i} for i in range(6)]), mesh, armature)
+    assert report.overridden == ['key_blocks["FAP_31_raise_l_i_eyebrow"].value[0]']
+    lines = [w for w in report.warnings if "driver" in w]
+    assert len(lines) == 1 and "FAP_31_raise_l_i_eyebrow" in lines[0] and "\n" not in lines[0]
+    clean = bake.bake(stream_of([{19: 10 * i} for i in range(6)]), mesh, armature)
+    assert clean.overridden == [] and not any("driver" in w for w in clean.warnings)
 
 
 def test_values_beyond_a_keys_range_are_clamped_and_reported_once():
@@ -93,13 +159,18 @@ def test_fap_the_rig_does_not_map_is_listed_once():
     assert sum("29 dilate_l_pupil" in w for w in report.warnings) == 1
 
 
-def test_clear_removes_the_bake_and_resets_the_rig():
+def test_clear_removes_the_bake_and_gives_the_rig_back_its_values():
     mesh, armature = open_rig("round")
+    kb = mesh.data.shape_keys.key_blocks["FAP_31_raise_l_i_eyebrow"]
+    kb.value = 0.25                                          # a value of the animator's
     bake.bake(stream_of(FRAMES), mesh, armature)
+    bpy.context.scene.frame_set(12)
+    assert kb.value != pytest.approx(0.25)
     assert bake.clear(mesh, armature)
     assert bake.baked_action(mesh) is None
-    assert mesh.data.shape_keys.animation_data.action is None
-    assert mesh.data.shape_keys.key_blocks["FAP_31_raise_l_i_eyebrow"].value == 0.0
+    for block in (mesh.data.shape_keys, armature):
+        assert block.animation_data.action is None and len(block.animation_data.nla_tracks) == 0
+    assert kb.value == pytest.approx(0.25)
     assert tuple(armature.pose.bones["jaw"].rotation_quaternion) == (1.0, 0.0, 0.0, 0.0)
 
 

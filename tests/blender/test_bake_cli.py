@@ -17,16 +17,31 @@ def run(*args):
                           capture_output=True, text=True, timeout=180)
 
 
+def baked_blend(path):
+    """(scene fps, frame range, the bake's frame range) of a saved bake of the long head."""
+    bpy.ops.wm.open_mainfile(filepath=str(path), load_ui=False)
+    scene = bpy.context.scene
+    strip = action_api.bake_strip(bpy.data.objects["LongHead"].data.shape_keys)
+    assert strip is not None and action_api.is_owned(strip.action)
+    return scene.render.fps / scene.render.fps_base, (scene.frame_start, scene.frame_end), \
+        tuple(strip.action["fdl_frames"])
+
+
 def test_bake_a_fap_file_onto_a_rig_and_save(tmp_path):
     out = tmp_path / "joy.blend"
     done = run(JOY, "--rig", RIG_FILES["long"], "--out", out)
     assert done.returncode == 0, done.stderr
     assert "baked" in done.stdout and out.exists()
     assert not list(tmp_path.glob(".*partial*"))
-    bpy.ops.wm.open_mainfile(filepath=str(out), load_ui=False)
-    key = bpy.data.objects["LongHead"].data.shape_keys
-    assert action_api.is_owned(key.animation_data.action)
-    assert bpy.context.scene.frame_end == 108
+    # the rig's 24 fps shot of frames 1-250 stays; the 108 frames at 25 fps (4.32 s) play in 104
+    assert baked_blend(out) == (24, (1, 250), (1, 104))
+
+
+def test_fit_scene_on_the_command_line(tmp_path):
+    out = tmp_path / "fit.blend"
+    done = run(JOY, "--rig", RIG_FILES["long"], "--out", out, "--fit-scene", "--start-frame", "3")
+    assert done.returncode == 0, done.stderr
+    assert baked_blend(out) == (25, (3, 110), (3, 110))
 
 
 def test_bake_an_fdl_scene(tmp_path):

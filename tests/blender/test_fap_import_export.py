@@ -1,12 +1,17 @@
 """Every ``.fap`` file written by other players plays on a bundled rig, and a rig's bake exports
-back to ``.fap`` with the same values within one FAP unit."""
+back to ``.fap`` with the same values within one FAP unit; import keeps the scene's frame rate (the
+file's seconds kept) and plays FAP 1 (viseme) and FAP 2 (expression) through the engine's tables."""
 
+import bpy
 import numpy as np
 import pytest
 from rigtools import INTEROP, open_rig, stream_of
 
 from fdl_addon.blender import bake, fapio
-from fdl_addon.engine.fapfile import read_fap
+from fdl_addon.engine.expressions import ExpressionDatabase
+from fdl_addon.engine.fapfile import read_fap, write_fap
+from fdl_addon.engine.stream import FapStream
+from fdl_addon.engine.visemes import viseme_table
 
 FILES = sorted(INTEROP.glob("*.fap"))
 assert FILES, f"no .fap files in {INTEROP}"
@@ -16,7 +21,7 @@ assert FILES, f"no .fap files in {INTEROP}"
 def test_interop_file_imports_and_round_trips(path, tmp_path):
     mesh, armature = open_rig("round")
     original = read_fap(path)
-    report = fapio.import_fap(path, mesh, armature)
+    report = fapio.import_fap(path, mesh, armature, fit_scene=True)      # at the file's own rate
     assert report.frame_end - report.frame_start + 1 == original.n_frames
     out = tmp_path / "back.fap"
     fapio.export_fap(mesh, out, armature)
@@ -53,3 +58,49 @@ def test_round_trip_of_every_mapped_fap_on_the_long_head(tmp_path):
     written = read_fap(tmp_path / "long.fap")
     assert np.abs(back.values - stream.values)[:, np.array(mapped) - 1].max() < 0.05
     assert np.abs(written.values - stream.values).max() <= 1.0
+
+
+def test_import_keeps_the_scene_rate_and_the_files_seconds():
+    mesh, armature = open_rig("round")
+    scene = bpy.context.scene
+    path = INTEROP / "vreng_eyes.fap"                       # 52 frames at 2 fps: 26 seconds
+    report = fapio.import_fap(path, mesh, armature, start_frame=5)
+    assert (scene.render.fps, scene.frame_start, scene.frame_end) == (24, 1, 250)
+    assert report.fps == 24 and report.frame_end - report.frame_start + 1 == 26 * 24
+
+
+def test_fap1_and_fap2_play_through_the_viseme_and_expression_tables(tmp_path):
+    n = 10
+    values = np.zeros((n, 68))
+    mask = np.zeros((n, 68), bool)
+    viseme = np.zeros((n, 4), int)
+    expression = np.zeros((n, 6), int)
+    mask[:5, 0] = True
+    viseme[:5] = (10, 13, 21, 0)                 # "a" a third, "o" two thirds
+    mask[5:, 1] = True
+    expression[5:] = (1, 63, 6, 21, 0, 0)        # full joy plus a third of surprise
+    mask[5:, 11] = True                          # ...but the file sets FAP 12 itself there
+    values[5:, 11] = 50
+    path = tmp_path / "high_level.fap"
+    write_fap(FapStream(values, mask, 24.0, "high", viseme, expression), path)
+
+    table = viseme_table()
+    database = ExpressionDatabase.load()
+    expected_mouth = table[10] / 3 + table[13] * 2 / 3
+    expected_face = database.vector("joy") + database.vector("surprise") / 3
+    expected_face[11] = 50
+    stream = fapio.read_for_bake(path)
+    np.testing.assert_allclose(stream.values[:5, 2:], np.tile(expected_mouth[2:], (5, 1)), atol=1e-9)
+    np.testing.assert_allclose(stream.values[5:, 2:], np.tile(expected_face[2:], (5, 1)), atol=1e-9)
+
+    mesh, armature = open_rig("round")
+    report = fapio.import_fap(path, mesh, armature)
+    assert 1 not in report.unmapped and 2 not in report.unmapped
+    assert {3, 5, 12, 53}.issubset(report.baked)           # jaw, lips and the mouth corner play
+    back = fapio.baked_stream(mesh, armature)
+    for number in (3, 5, 12):
+        played = back.column(number)
+        wanted = np.where(np.arange(n) < 5, expected_mouth[number - 1], expected_face[number - 1])
+        if number in report.clamped:
+            continue
+        assert np.abs(played - wanted).max() <= 1.0, number
