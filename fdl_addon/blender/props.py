@@ -152,7 +152,7 @@ def _setting(name: str) -> dict:
 
     def get(self):
         own = _head_settings(self)
-        return getattr(own if own is not None and own.configured else self, default)
+        return getattr(own, name) if own is not None and own.configured else getattr(self, default)
 
     def set_(self, value):
         own = _head_settings(self)

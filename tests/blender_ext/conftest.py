@@ -88,6 +88,18 @@ def sample_blend(tmp_path_factory, rig_blend) -> Path:
     return out
 
 
+@pytest.fixture(scope="session")
+def shot_blend(tmp_path_factory, rig_blend) -> Path:
+    """A shot with two characters: the bundled round and long heads side by side in one scene
+    (24 fps, frames 1-250, as the rigs come), built by ``sample_scenes/build_scene.py --also``."""
+    out = tmp_path_factory.mktemp("shot") / "two_heads.blend"
+    proc = subprocess.run([sys.executable, str(SAMPLES / "build_scene.py"), "--rig", str(rig_blend),
+                           "--also", str(REPO / "rigs" / "long_head.blend"), "--out", str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return out
+
+
 @pytest.fixture
 def scenes(tmp_path) -> Path:
     """A private copy of ``sample_scenes/`` (tests edit storyboards in it)."""

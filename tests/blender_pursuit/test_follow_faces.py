@@ -121,7 +121,7 @@ def test_the_operator_plays_a_mirrored_video_with_head_follow_and_bakes_it(open_
     action = bake.baked_action(mesh)
     assert action is not None and tuple(action["fdl_frames"]) == (1, N_FRAMES)
     scene = bpy.context.scene
-    assert (scene.frame_start, scene.frame_end) == (1, N_FRAMES)
+    assert (scene.frame_start, scene.frame_end) == (1, 250)        # the shot's range stays the animator's
     paths = {fc.data_path for fc in action_api.baked_channelbag(armature).fcurves}
     assert {f'pose.bones["{b}"].rotation_quaternion' for b in ("head", *EYES)} <= paths
     # mirrored: the face on the image's left is on the person's right, so everything turns right
