@@ -112,6 +112,7 @@ report(**out)
 def test_bake_speech_strip_fap_files_clear_and_errors_as_reports(run_bpy, rig_blend, scenes, tmp_path):
     fap = tmp_path / "out.fap"
     r = run_bpy(PRELUDE + f"""
+from fdl_addon.blender import bake
 bpy.ops.wm.open_mainfile(filepath={str(rig_blend)!r}, load_ui=False)
 fdl_addon.register()
 head = next(o for o in bpy.data.objects if rigmap.has_map(o))
@@ -122,36 +123,45 @@ s.start_frame = 5
 s.fdl_path = {str(scenes / "sample.fdl")!r}
 out = {{"bake": sorted(bpy.ops.fdl.bake())}}
 strips = sound.speech_strips(scene)
-out["strips"] = [(x.name, x.frame_start, x.channel, x.sound.filepath) for x in strips]
+out["strips"] = [(x.name, x.frame_final_start, x.channel, x.sound.filepath) for x in strips]
 out["timing"] = [scene.render.fps, scene.frame_start, scene.frame_end, scene.sync_mode]
 bpy.ops.fdl.bake()
 out["strips_after_rebake"] = len(sound.speech_strips(scene))
 out["lists"] = [len(s.expressions), len(s.eyes), s.storyboard_path == s.fdl_path]
 out["export"] = sorted(bpy.ops.fdl.export_fap(filepath={str(fap)!r}))
+s.fit_scene = True
+bpy.ops.fdl.bake()
+out["fitted"] = [scene.render.fps, scene.frame_start, scene.sync_mode, list(bake.baked_action(head)["fdl_frames"]),
+                 scene.frame_end]
+s.fit_scene = False
+scene.render.fps = 24
 s.fdl_path = {str(scenes / "visemes.fdl")!r}
 bpy.ops.fdl.bake()
 out["strips_without_speech"] = len(sound.speech_strips(scene))
 out["import"] = sorted(bpy.ops.fdl.import_fap(filepath={str(fap)!r}))
-ad = head.data.shape_keys.animation_data
-out["imported_frames"] = [int(ad.action["fdl_frames"][0]), int(ad.action["fdl_frames"][1])]
+action = bake.baked_action(head)
+out["imported"] = [int(action["fdl_frames"][0]), int(action["fdl_frames"][1]), action["fdl_fps"]]
 try:
     bpy.ops.fdl.import_fap(filepath={str(scenes / "sample.fdl")!r})
 except RuntimeError as exc:
     out["bad_import"] = str(exc)
 out["clear"] = sorted(bpy.ops.fdl.clear())
-out["after_clear"] = [head.data.shape_keys.animation_data.action is None,
+out["after_clear"] = [action_api.bake_strip(head.data.shape_keys) is None,
                       bpy.data.actions.get("FDL " + head.name) is None]
 report(**out)
 """).check()
     assert r["bake"] == ["FINISHED"]
     ((name, start, channel, path),) = r["strips"]
-    assert name == "FDL speech" and start == 5 and path.endswith("speech.wav")
-    fps, first, last, sync = r["timing"]
-    assert fps == 25 and first == 5 and last > first and sync == "AUDIO_SYNC"
+    assert name == "FDL speech RoundHead" and start == 5 and path.endswith("speech.wav")
+    assert r["timing"] == [24, 1, 250, "NONE"]                       # the rig's shot is kept
     assert r["strips_after_rebake"] == 1 and r["strips_without_speech"] == 0
     assert r["lists"] == [6, 9, True]
-    assert r["export"] == ["FINISHED"] and fap.read_text().startswith("2.1")
-    assert r["import"] == ["FINISHED"] and r["imported_frames"][0] == 5
+    assert r["export"] == ["FINISHED"] and fap.read_text().startswith("2.1 out.fap 24 ")
+    fps, first, sync, (bake_first, bake_last), last = r["fitted"]    # "Fit scene to animation"
+    assert (fps, first, sync, bake_first) == (25, 5, "AUDIO_SYNC", 5) and last == bake_last
+    first, last, rate = r["imported"]
+    assert r["import"] == ["FINISHED"] and first == 5 and rate == 24
+    assert last - first + 1 == int(fap.read_text().split()[3])       # the 24 fps file plays as it is
     assert "Error: " in r["bad_import"] and "Traceback" not in r["bad_import"]
     assert r["clear"] == ["FINISHED"] and r["after_clear"] == [True, True]
 
@@ -166,7 +176,9 @@ s = bpy.context.scene.fdl
 s.head = head
 s.fdl_path = {str(scenes / "visemes.fdl")!r}
 bpy.ops.fdl.storyboard_load()
-frames_before = bpy.context.scene.frame_end
+from fdl_addon.blender import bake
+bpy.ops.fdl.bake()
+frames_before = bake.baked_action(head)["fdl_frames"][1]
 s.eye_index = 1
 bpy.ops.fdl.storyboard_add(storyboard="EYES")          # a copy of entry 2 after it
 item = s.eyes[2]
@@ -180,7 +192,8 @@ saved = bpy.ops.fdl.storyboard_save()
 scene = load_scene(s.fdl_path)
 report(dirty=dirty, saved=sorted(saved), clean=not s.storyboard_dirty,
        eyes=[(e.behaviour, e.direction, e.magnitude, e.frames) for e in scene.eyes[:3]],
-       expressions=[e.name for e in scene.expressions], frames=[frames_before, bpy.context.scene.frame_end],
+       expressions=[e.name for e in scene.expressions],
+       frames=[frames_before, bake.baked_action(head)["fdl_frames"][1]],
        path=s.fdl_path)
 """).check()
     assert r["dirty"] and r["clean"] and r["saved"] == ["FINISHED"]
@@ -193,22 +206,26 @@ report(dirty=dirty, saved=sorted(saved), clean=not s.storyboard_dirty,
     assert text.startswith("-- Eye storyboard") and '{"pursuit", "up", 20.0, "no", 120},' in text
 
 
-def test_bake_task_runs_the_engine_on_a_worker_thread(run_bpy, rig_blend, scenes):
+def test_bake_task_runs_the_engine_on_a_worker_thread_for_the_head_it_started_with(run_bpy, shot_blend, scenes):
     r = run_bpy(PRELUDE + f"""
 import threading, time
-from pathlib import Path
-from fdl_addon.blender import ops_scene, pipeline
-bpy.ops.wm.open_mainfile(filepath={str(rig_blend)!r}, load_ui=False)
+from fdl_addon.blender import bake, ops_scene, pipeline
+bpy.ops.wm.open_mainfile(filepath={str(shot_blend)!r}, load_ui=False)
 fdl_addon.register()
 s = bpy.context.scene.fdl
-s.head = next(o for o in bpy.data.objects if rigmap.has_map(o))
+round_head, long_head = bpy.data.objects["RoundHead"], bpy.data.objects["LongHead"]
+s.head = round_head
+s.fdl_path = {str(scenes / "visemes.fdl")!r}
+s.start_frame = 7
 threads = []
 original = pipeline.prepare
 def spy(*args, **kwargs):
     threads.append(threading.current_thread().name)
     return original(*args, **kwargs)
 pipeline.prepare = spy
-task = ops_scene.BakeTask(Path({str(scenes / "visemes.fdl")!r})).start()
+task = ops_scene.BakeTask(ops_scene.BakeTarget.capture(bpy.context)).start()
+s.head = long_head                     # the user picks another head while the engine runs
+s.start_frame = 99
 states = []
 while True:
     state, outcome = task.step(bpy.context)
@@ -216,11 +233,36 @@ while True:
     if state != "RUNNING":
         break
     time.sleep(0.02)
+action = bake.baked_action(round_head)
 report(threads=threads, first=states[0], last=states[-1], summary=outcome.summary(),
-       progress=task.progress(), baked=s.head.data.shape_keys.animation_data.action is not None)
+       progress=task.progress(), round=list(action["fdl_frames"]) if action else None,
+       long=bake.baked_action(long_head) is not None)
 """).check()
     assert r["threads"] == ["fdl-bake"] and r["first"] == "RUNNING" and r["last"] == "DONE"
-    assert r["summary"].startswith("baked ") and r["baked"] and 0 < r["progress"] <= 1
+    assert r["summary"].startswith("baked ") and 0 < r["progress"] <= 1
+    assert r["round"][0] == 7 and r["long"] is False        # the captured head and start frame
+
+
+def test_cancelling_a_bake_stops_its_worker_and_changes_nothing(run_bpy, rig_blend, scenes):
+    r = run_bpy(PRELUDE + f"""
+import time
+from fdl_addon.blender import bake, ops_scene
+bpy.ops.wm.open_mainfile(filepath={str(rig_blend)!r}, load_ui=False)
+fdl_addon.register()
+s = bpy.context.scene.fdl
+s.head = next(o for o in bpy.data.objects if rigmap.has_map(o))
+s.fdl_path = {str(scenes / "sample.fdl")!r}          # speech: the engine aligns it for seconds
+task = ops_scene.BakeTask(ops_scene.BakeTarget.capture(bpy.context)).start()
+time.sleep(0.3)
+running_before = task.running
+task.cancel(wait=20)
+report(running_before=running_before, running_after=task.running, state=task.step(bpy.context)[0],
+       error=type(task.error).__name__, prepared=task.prepared is None,
+       baked=bake.baked_action(s.head) is not None, strips=len(sound.speech_strips(bpy.context.scene)))
+""").check()
+    assert r["running_before"] and not r["running_after"]
+    assert r["error"] == "BakeCancelled" and r["prepared"]           # stopped before the engine finished
+    assert r["state"] == "CANCELLED" and not r["baked"] and r["strips"] == 0
 
 
 def test_register_unregister_register_leaves_nothing_behind(run_bpy):
