@@ -64,7 +64,10 @@ for frame, value in ((30, 0.0), (60, 0.8)):
     brow.keyframe_insert("value", frame=frame)
 # a strip of the animator's own in the sequencer, where the long head will speak
 editor = scene.sequence_editor_create()
-editor.strips.new_effect("animator's color", "COLOR", 1, frame_start=100, length=100)
+try:
+    editor.strips.new_effect("animator's color", "COLOR", 1, frame_start=100, length=100)
+except TypeError:                                     # Blender 4.5 takes the end frame instead
+    editor.strips.new_effect("animator's color", "COLOR", 1, frame_start=100, frame_end=200)
 keys_before = animator_keys()
 
 s = scene.fdl
