@@ -106,7 +106,8 @@ class LiveRig:
         bones = {}
         for name in self.bones:
             pb = armature.pose.bones[name]
-            bones[name] = (pb.rotation_mode, tuple(pb.rotation_quaternion), tuple(pb.location))
+            bones[name] = (pb.rotation_mode, tuple(pb.rotation_quaternion), tuple(pb.rotation_euler),
+                           tuple(pb.rotation_axis_angle), tuple(pb.location))
         return {"keys": keys, "bones": bones}
 
     # -- one frame ---------------------------------------------------------------------------------
@@ -163,11 +164,11 @@ class LiveRig:
         key = mesh.data.shape_keys
         for name, value in self._saved["keys"].items():
             key.key_blocks[name].value = value
-        for name, (mode, q, loc) in self._saved["bones"].items():
+        for name, (mode, q, euler, axis_angle, loc) in self._saved["bones"].items():
             pb = armature.pose.bones[name]
-            pb.rotation_quaternion = q
+            pb.rotation_mode = mode         # first: changing the mode converts the current rotation
+            pb.rotation_quaternion, pb.rotation_euler, pb.rotation_axis_angle = q, euler, axis_angle
             pb.location = loc
-            pb.rotation_mode = mode
 
 
 class FaceFollower:
@@ -215,8 +216,8 @@ class FaceFollower:
         """End the session. With ``record``, bake the recording (the FAPs applied live only) and
         return the bake report; otherwise put the rig back as it was and return None."""
         stream = self.session.stop()
+        self.rig.restore()                  # a recording is baked onto the rig as it was
         if not self.record or stream.n_frames == 0:
-            self.rig.restore()
             return None
         mesh, armature = self.rig.objects()
         return bake.bake(self.applied_only(stream), mesh, armature, scene=scene, start_frame=start_frame)

@@ -149,6 +149,24 @@ def test_without_record_stopping_puts_the_rig_back(open_rig, video):
     assert rig_state(mesh, armature) == before and bake.baked_action(mesh) is None
 
 
+def test_recording_an_euler_eye_keeps_its_mode_and_the_animators_values(open_rig, video):
+    mesh, armature = open_rig("round")
+    eye = armature.pose.bones["eye.L"]
+    eye.rotation_mode = "YXZ"
+    eye.rotation_euler = (0.05, -0.02, 0.01)                       # the animator's own pose
+    follower = FaceFollower(mesh, armature, video, fps=25.0, record=True).start()
+    while not follower.finished:
+        follower.step()
+        time.sleep(0.002)
+    report = follower.stop(bpy.context.scene)
+    assert report is not None
+    assert eye.rotation_mode == "YXZ" and tuple(eye.rotation_euler) == pytest.approx((0.05, -0.02, 0.01))
+    paths = {fc.data_path for fc in action_api.baked_channelbag(armature).fcurves if '"eye.L"' in fc.data_path}
+    assert paths == {'pose.bones["eye.L"].rotation_euler'}
+    bake.clear(mesh, armature)
+    assert eye.rotation_mode == "YXZ" and tuple(eye.rotation_euler) == pytest.approx((0.05, -0.02, 0.01))
+
+
 def test_channels_match_the_baker_frame_for_frame(open_rig):
     mesh, armature = open_rig("long")
     wanted = set(range(19, 27)) | {48, 49, 50}
