@@ -18,6 +18,7 @@ animator's (the stream is resampled to the scene's rate) unless the bake is aske
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass, field
 
 import bpy
@@ -267,13 +268,28 @@ def current_map(mesh) -> rigmap.FapMap:
     if text is None:
         return stored
     where = f"text {text.name!r}"
+    source = text.as_string()
     try:
-        edited = rigmap.FapMap.from_json(text.as_string(), where)
+        edited = rigmap.FapMap.from_json(source, where)
+    except RigError as exc:
+        raise RigError(_with_line(str(exc), source)) from None
     except (TypeError, AttributeError, KeyError, ValueError, IndexError) as exc:
         raise RigError(f"{where}: malformed FAP map ({type(exc).__name__}: {exc})") from None
     if edited.to_dict() == stored.to_dict():
         return stored
     return edited
+
+
+def _with_line(message: str, source: str) -> str:
+    """``message`` about a FAP of a map, with the line of the map's text where that FAP's entry
+    starts (JSON syntax errors name their line already)."""
+    found = re.search(r"FAP (?:number |name ')?([\w.]+)", message)
+    if " line " in message or found is None:
+        return message
+    for lineno, line in enumerate(source.splitlines(), 1):
+        if re.match(rf'\s*"{found.group(1)}"\s*:', line):
+            return f"{message} (line {lineno})"
+    return message
 
 
 def bake(stream: FapStream, mesh, armature=None, *, scene=None, start_frame: int = 1, fit_scene: bool = False,

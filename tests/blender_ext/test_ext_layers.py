@@ -92,6 +92,14 @@ try:
 except RuntimeError as exc:
     out["error"] = str(exc)
 out["unchanged"] = list(bake.baked_action(head)["fdl_faps"]) == list(before)
+edited["faps"]["3"] = [{{"side": "pos"}}]             # a target with neither keys nor a bone
+text.clear()
+text.write(json.dumps(edited, indent=1))
+out["fap3_line"] = 1 + next(i for i, line in enumerate(text.as_string().splitlines()) if line.strip() == '"3": [')
+try:
+    bpy.ops.fdl.bake()
+except RuntimeError as exc:
+    out["target_error"] = str(exc)
 report(**out)
 """).check()
     assert r["first"] == ["FINISHED"] and r["brow_first"] > 0.05
@@ -100,6 +108,8 @@ report(**out)
     error = r["error"].strip().splitlines()
     assert len(error) == 1 and "RoundHead.fapmap.json" in error[0] and "line 5" in error[0], error
     assert r["unchanged"]
+    error = r["target_error"].strip().splitlines()
+    assert len(error) == 1 and "FAP 3" in error[0] and f"(line {r['fap3_line']})" in error[0], error
 
 
 def test_undo_after_a_bake_and_after_a_clear_restores_the_state_before(run_bpy, shot_blend, scenes):
