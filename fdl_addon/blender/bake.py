@@ -293,7 +293,7 @@ def _with_line(message: str, source: str) -> str:
 
 
 def bake(stream: FapStream, mesh, armature=None, *, scene=None, start_frame: int = 1, fit_scene: bool = False,
-         influence: float = 1.0, action_name: str | None = None, lips_pairing: bool = True) -> BakeReport:
+         influence: float = 1.0, lips_pairing: bool = True) -> BakeReport:
     """Bake ``stream`` onto the rig ``mesh`` (and its ``armature``); returns what was done.
 
     The stream is resampled to the scene's frame rate, unless ``fit_scene`` makes the scene follow
@@ -315,9 +315,7 @@ def bake(stream: FapStream, mesh, armature=None, *, scene=None, start_frame: int
     channels = plan_channels(cal, stream, mapped)
     frames = start_frame + np.arange(stream.n_frames, dtype=np.float64)
 
-    previous = baked_action(mesh)
-    action = previous if previous is not None and action_name is None else \
-        action_api.ensure_action(action_name or action_name_for(mesh))
+    action = baked_action(mesh) or action_api.ensure_action(action_name_for(mesh))
     curves, overridden, modes = 0, [], {}
     key = mesh.data.shape_keys
     if key is not None:
@@ -351,9 +349,17 @@ def bake(stream: FapStream, mesh, armature=None, *, scene=None, start_frame: int
 
 
 def _store_map(mesh, fmap) -> None:
-    """Store the map the bake used; its text block, when there is one, says the same afterwards."""
+    """Store the map the bake used; its text block, when there is one, says the same afterwards
+    (rewritten only when it says something else, so the user's layout of it stays)."""
     rigmap.store_map(mesh, fmap)
-    if bpy.data.texts.get(rigmap.text_name(mesh)) is not None:
+    text = bpy.data.texts.get(rigmap.text_name(mesh))
+    if text is None:
+        return
+    try:
+        same = rigmap.FapMap.from_json(text.as_string()).to_dict() == fmap.to_dict()
+    except (RigError, TypeError, AttributeError, KeyError, ValueError, IndexError):
+        same = False
+    if not same:
         rigmap.write_text(mesh, fmap)
 
 

@@ -182,3 +182,49 @@ def test_an_animators_action_with_the_bakers_name_is_never_touched():
     assert bake.baked_action(mesh).name == report.action
     again = bake.bake(stream_of(FRAMES[:6]), mesh, armature)
     assert again.action == report.action and len(theirs.layers) == 0
+
+
+def rig_settings(mesh, armature):
+    """Every user setting of the rig a bake could touch: pose channels and modes, shape-key values,
+    ranges and mutes, and the animation data's active action, slot, blending and influence."""
+    bones = [(pb.name, pb.rotation_mode, tuple(pb.rotation_quaternion), tuple(pb.rotation_euler),
+              tuple(pb.rotation_axis_angle), tuple(pb.location), tuple(pb.scale)) for pb in armature.pose.bones]
+    keys = [(kb.name, kb.value, kb.slider_min, kb.slider_max, kb.mute) for kb in mesh.data.shape_keys.key_blocks]
+    out = {"bones": bones, "keys": keys}
+    for block in (mesh.data.shape_keys, armature):
+        ad = block.animation_data
+        out[block.name] = (None, None, "REPLACE", 1.0, "HOLD") if ad is None else (
+            ad.action and ad.action.name, ad.action_slot and ad.action_slot.identifier, ad.action_blend_type,
+            ad.action_influence, ad.action_extrapolation)
+    return out
+
+
+def test_bake_rebake_and_clear_leave_every_user_setting_of_the_rig_as_it_was():
+    mesh, armature = open_rig("round")
+    armature.pose.bones["head"].rotation_mode = "XYZ"
+    armature.pose.bones["head"].rotation_euler = (0.4, 0.0, 0.0)    # the issue's 22.9 degrees
+    armature.pose.bones["jaw"].scale = (1.0, 1.1, 1.0)
+    mesh.data.shape_keys.key_blocks["FAP_31_raise_l_i_eyebrow"].value = 0.3
+    theirs = bpy.data.actions.new("animator")
+    slot = theirs.slots.new(id_type="OBJECT", name=armature.name)
+    action_api.write_fcurve(action_api.channelbag(theirs, slot), 'pose.bones["head"].rotation_euler', 0,
+                            np.array([1.0, 50.0]), np.array([0.4, 0.2]))
+    ad = armature.animation_data_create()
+    ad.action, ad.action_slot = theirs, slot
+    ad.action_blend_type, ad.action_influence = "ADD", 0.7
+    before = rig_settings(mesh, armature)
+    bake.bake(stream_of(FRAMES), mesh, armature)
+    assert rig_settings(mesh, armature) == before
+    bake.bake(stream_of(FRAMES[:5]), mesh, armature, start_frame=20)
+    assert rig_settings(mesh, armature) == before
+    bpy.context.scene.frame_set(4)                                  # evaluation writes the pose...
+    bake.clear(mesh, armature)
+    after = rig_settings(mesh, armature)
+    assert after["keys"] == before["keys"] and after[armature.name] == before[armature.name]
+    bones = {b[0]: b for b in after["bones"]}
+    assert bones["head"][1] == "XYZ"                                 # ...and Clear keeps the mode
+    was = {b[0]: b for b in before["bones"]}
+    for name in ("jaw", "eye.L", "eye.R"):                         # and gives the baked bones back
+        assert bones[name][:2] == was[name][:2]
+        for got, old in zip(bones[name][2:], was[name][2:], strict=True):
+            assert got == pytest.approx(old, abs=1e-6)
