@@ -40,11 +40,12 @@ def test_install_enable_bake_and_uninstall_with_blenders_installer(run_bpy, tiny
         settings.start_frame = 10
         baked = bpy.ops.fdl.bake()
 
-        ad = mesh.data.shape_keys.animation_data
-        bag = action_api.channelbag(ad.action, ad.action_slot, create=False)
+        strip = action_api.bake_strip(mesh.data.shape_keys)
+        bag = action_api.channelbag(strip.action, strip.action_slot, create=False)
         curves = {{fc.data_path: (len(fc.keyframe_points), fc.keyframe_points[0].co[0])
                   for fc in bag.fcurves}}
-        stream = run_fdl(settings.fdl_path)
+        scene_fps = bpy.context.scene.render.fps / bpy.context.scene.render.fps_base
+        stream = run_fdl(settings.fdl_path).resample(scene_fps)      # the bake plays at the scene's rate
         fmap = rigmap.load_map(mesh)
         expected = sorted('key_blocks["%s"].value' % name
                           for n in bake.used_faps(bake.pair_lips(stream)) if n in fmap.targets
@@ -53,11 +54,12 @@ def test_install_enable_bake_and_uninstall_with_blenders_installer(run_bpy, tiny
         index = list(prefs.extensions.repos).index(repo)
         removed = bpy.ops.extensions.package_uninstall(repo_index=index, pkg_id="fdl_addon")
         report(installed=sorted(installed), enabled=enabled, tiny=fdl_tinydep.VALUE, from_zip=from_zip,
-               baked=sorted(baked), slot=ad.action_slot.identifier, action=ad.action.name,
+               baked=sorted(baked), slot=strip.action_slot.identifier, action=strip.action.name,
                curves=sorted(curves), counts=sorted({{c for c, _ in curves.values()}}),
                first=sorted({{f for _, f in curves.values()}}), expected=expected, n_frames=stream.n_frames,
                removed=sorted(removed), still_enabled=prefs.addons.get(pkg) is not None,
-               left=sorted(os.listdir("ext_repo")), has_prop=hasattr(bpy.types.Scene, "fdl"),
+               left=sorted(os.listdir("ext_repo")),
+               has_prop=hasattr(bpy.types.Scene, "fdl") or hasattr(bpy.types.Object, "fdl"),
                has_op=hasattr(bpy.types, "FDL_OT_bake"), has_panel=hasattr(bpy.types, "FDL_PT_main"))
     """, repo_on_path=False)
     r = run.check()
