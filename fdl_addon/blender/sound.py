@@ -21,11 +21,13 @@ STRIP_NAME = "FDL speech"
 
 
 def speech_strips(scene, head: str | None = None) -> list:
-    """The strips the add-on placed (only ``head``'s when a head name is given)."""
+    """The strips the add-on placed (only ``head``'s when a head name is given; a strip from a file
+    of the one-head days, marked ``True``, counts as every head's)."""
     editor = scene.sequence_editor
     if editor is None:
         return []
-    return [s for s in editor.strips_all if s.get(STRIP_PROP) and (head is None or s.get(STRIP_PROP) == head)]
+    return [s for s in editor.strips_all if s.get(STRIP_PROP)
+            and (head is None or not isinstance(s.get(STRIP_PROP), str) or s.get(STRIP_PROP) == head)]
 
 
 def _free_channel(editor, strip) -> int:
