@@ -4,6 +4,8 @@ This is the one module that knows how the supported Blender versions (4.5 LTS to
 rest of the add-on calls the functions below. Channelbags are found and made with Blender's own
 ``bpy_extras.anim_utils`` helpers (5.0 added ``action_ensure_channelbag_for_slot``; on 4.5 the
 keyframe strip makes it), and 5.x takes an F-curve's group in ``fcurves.new`` (4.5 sets it after).
+The one difference outside animation data lives here too: a sequencer strip's frame span
+(:func:`strip_span`; 5.x names it ``left_handle``/``right_handle``).
 
 The baker owns its actions: they carry the custom property ``fdl_bake`` and remember which F-curves
 they wrote, so baking again replaces exactly those and leaves everything else alone. A bake plays
@@ -40,6 +42,13 @@ def check_version() -> None:
     if bpy.app.version < MIN_VERSION:
         raise FDLInputError(f"Blender {bpy.app.version_string} is too old: fdl_addon needs "
                             f"{'.'.join(map(str, MIN_VERSION[:2]))} or later")
+
+
+def strip_span(strip) -> tuple[int, int]:
+    """A sequencer strip's first frame and the frame after its last, as shown in the timeline."""
+    if hasattr(strip, "left_handle"):
+        return strip.left_handle, strip.right_handle
+    return strip.frame_final_start, strip.frame_final_end
 
 
 def id_type_of(id_block) -> str:

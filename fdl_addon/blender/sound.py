@@ -14,6 +14,7 @@ from pathlib import Path
 import bpy
 
 from ..engine.errors import AudioError
+from .action_api import strip_span
 
 #: Custom property on a sound strip the add-on placed: the name of the head it speaks for.
 STRIP_PROP = "fdl_speech"
@@ -32,9 +33,9 @@ def speech_strips(scene, head: str | None = None) -> list:
 
 def _free_channel(editor, strip) -> int:
     """The lowest channel where ``strip`` overlaps no other strip."""
-    start, end = strip.frame_final_start, strip.frame_final_end
+    start, end = strip_span(strip)
     busy = {s.channel for s in editor.strips_all
-            if s != strip and s.frame_final_start < end and s.frame_final_end > start}
+            if s != strip and strip_span(s)[0] < end and strip_span(s)[1] > start}
     channel = 1
     while channel in busy:
         channel += 1

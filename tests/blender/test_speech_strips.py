@@ -8,14 +8,13 @@ import bpy
 import pytest
 from rigtools import open_rig
 
-from fdl_addon.blender import sound
+from fdl_addon.blender import action_api, sound
 
 SPEECH = Path(__file__).resolve().parents[2] / "sample_scenes" / "speech.wav"     # 3.36 s
 
 
 def strips(scene):
-    return sorted((s.get(sound.STRIP_PROP), s.frame_final_start, s.frame_final_end, s.channel)
-                  for s in sound.speech_strips(scene))
+    return sorted((s.get(sound.STRIP_PROP), *action_api.strip_span(s), s.channel) for s in sound.speech_strips(scene))
 
 
 def test_each_head_keeps_its_own_strip_on_a_free_channel():

@@ -123,7 +123,7 @@ s.start_frame = 5
 s.fdl_path = {str(scenes / "sample.fdl")!r}
 out = {{"bake": sorted(bpy.ops.fdl.bake())}}
 strips = sound.speech_strips(scene)
-out["strips"] = [(x.name, x.frame_final_start, x.channel, x.sound.filepath) for x in strips]
+out["strips"] = [(x.name, action_api.strip_span(x)[0], x.channel, x.sound.filepath) for x in strips]
 out["timing"] = [scene.render.fps, scene.frame_start, scene.frame_end, scene.sync_mode]
 bpy.ops.fdl.bake()
 out["strips_after_rebake"] = len(sound.speech_strips(scene))

@@ -35,7 +35,8 @@ def bake_state(mesh):
         strip = action_api.bake_strip(block)
         strips[block.name] = None if strip is None else [strip.action.name, strip.frame_start, strip.frame_end,
                                                           len(action_api.baked_channelbag(block).fcurves)]
-    speech = [(s.frame_start, s.channel, s.frame_final_end) for s in sound.speech_strips(bpy.context.scene, mesh.name)]
+    speech = [(action_api.strip_span(s)[0], s.channel, action_api.strip_span(s)[1])
+              for s in sound.speech_strips(bpy.context.scene, mesh.name)]
     return {"strips": strips, "speech": speech}
 
 def timing():
@@ -115,7 +116,8 @@ out["clear_long"] = sorted(bpy.ops.fdl.clear())
 out["long_after_clear"] = bake_state(long_head)
 out["round_after_clear"] = bake_state(round_head) == round_before
 out["keys_kept_by_clear"] = animator_keys() == keys_after
-out["animator_strip"] = [(x.name, x.channel, x.frame_final_start) for x in editor.strips_all if not x.get("fdl_speech")]
+out["animator_strip"] = [(x.name, x.channel, action_api.strip_span(x)[0]) for x in editor.strips_all
+                         if not x.get("fdl_speech")]
 out["timing_end"] = timing()
 # the animator's keys still play: the round head's own turn at frame 100 wins over its bake
 scene.frame_set(100)
