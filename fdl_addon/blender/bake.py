@@ -240,7 +240,7 @@ def scene_fps(scene) -> float:
 
 
 def fit_scene_to(scene, fps: float, start: int, n_frames: int) -> None:
-    """"Fit scene to animation": the scene's frame rate (integer fps with fps_base for rates like
+    """Fit scene to animation: the scene's frame rate (integer fps with fps_base for rates like
     29.97), frame range and audio-synced playback follow the bake. Only on request."""
     whole = max(1, int(round(fps)))
     scene.render.fps = whole
@@ -261,11 +261,11 @@ def timed_for(stream: FapStream, scene, fit_scene: bool, start_frame: int) -> Fa
 
 
 def current_map(mesh) -> rigmap.FapMap:
-    """The rig's FAP map, taking edits of its text block: when the text says something other than
-    the stored map, the text is parsed (an error names its line) and becomes the map."""
+    """The rig's FAP map, taking edits of its text block: when the text differs from the stored
+    map, the text is parsed (an error names its line) and becomes the map."""
     stored = rigmap.load_map(mesh)
     text = bpy.data.texts.get(rigmap.text_name(mesh))
-    if text is None:
+    if text is None or text.as_string().strip() == str(mesh[rigmap.MAP_PROP]).strip():
         return stored
     where = f"text {text.name!r}"
     source = text.as_string()
@@ -275,8 +275,6 @@ def current_map(mesh) -> rigmap.FapMap:
         raise RigError(_with_line(str(exc), source)) from None
     except (TypeError, AttributeError, KeyError, ValueError, IndexError) as exc:
         raise RigError(f"{where}: malformed FAP map ({type(exc).__name__}: {exc})") from None
-    if edited.to_dict() == stored.to_dict():
-        return stored
     return edited
 
 
