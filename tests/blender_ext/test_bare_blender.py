@@ -47,18 +47,19 @@ missing_cv2 = [name for name in json.loads(os.environ["FDL_CV2_NAMES"]) if not h
 
 scene = bpy.context.scene
 scene.render.fps, scene.frame_start, scene.frame_end = 24, 1, 250
+before = (scene.render.fps, scene.frame_start, scene.frame_end)
 added = bpy.ops.fdl.add_head(head="round")
 head = bpy.context.view_layer.objects.active
 sample = bpy.ops.fdl.use_sample_scene()
 baked = bpy.ops.fdl.bake()
-ad = head.data.shape_keys.animation_data
 action_api = sys.modules[pkg + ".blender.action_api"]
-bag = action_api.channelbag(ad.action, ad.action_slot, create=False)
+bag = action_api.baked_channelbag(head.data.shape_keys)
 keys = sorted({len(fc.keyframe_points) for fc in bag.fcurves})
 print("RESULT " + json.dumps(dict(
     installed=sorted(installed), enabled=bpy.context.preferences.addons.get(pkg) is not None,
     origins=origins, missing_cv2=missing_cv2, added=sorted(added), sample=sorted(sample), baked=sorted(baked),
-    head=head.name, fdl_path=scene.fdl.fdl_path, curves=len(bag.fcurves), keys=keys,
+    head=head.name, fdl_path=scene.fdl.fdl_path,
+    shot_kept=(scene.render.fps, scene.frame_start, scene.frame_end) == before, curves=len(bag.fcurves), keys=keys,
     addon_file=sys.modules[pkg].__file__)), flush=True)
 sys.stdout.flush()
 os._exit(0)
@@ -102,6 +103,6 @@ def test_the_zip_installs_and_bakes_the_sample_on_a_bare_blender(tmp_path, linux
     assert r["missing_cv2"] == []          # the bundled OpenCV has every call the add-on makes
     assert r["added"] == r["sample"] == r["baked"] == ["FINISHED"], r
     assert r["fdl_path"].endswith("sample.fdl") and "assets" in r["fdl_path"]
-    assert r["curves"] > 20
-    # The sample runs about 5 s: at least 100 keys per curve, one per frame.
+    assert r["shot_kept"] and r["curves"] > 20
+    # The sample runs about 5 s: at least 100 keys per curve, one per frame at 24 fps.
     assert len(r["keys"]) == 1 and r["keys"][0] > 100, r["keys"]
