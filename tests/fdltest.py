@@ -3,12 +3,13 @@
 A plain module rather than conftest.py: several test folders have a conftest of their own.
 """
 
+import os
 import subprocess
 import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared"
+SHARED = Path(os.environ.get("FDL_SHARED", REPO.parent / "shared"))   # reference files beside the repo
 INTEROP = SHARED / "interop"
 SAMPLES = REPO / "sample_scenes"
 

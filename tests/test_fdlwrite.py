@@ -150,7 +150,7 @@ def test_invalid_edits_raise_one_error_and_write_nothing(scene_dir):
         save_storyboards(main, expressions=[ExpressionEntry("joy", 3), ExpressionEntry("glee", 3)])
     with pytest.raises(FDLScriptError, match=r"eyes entry 1: incomplete"):
         save_storyboards(main, eyes=[EyeEntry("lookTo", 5)])
-    with pytest.raises(FDLScriptError, match=r"magnitude must be 0..60"):
+    with pytest.raises(FDLScriptError, match=r"magnitude must be between 0 and 60"):
         save_storyboards(main, eyes=[EyeEntry("lookTo", 5, direction="up", magnitude=90.0)])
     assert {p: p.read_bytes() for p in scene_dir.iterdir()} == files
 

@@ -19,6 +19,11 @@ AU_RADIANS = 1e-5
 #: FAPU divisor: a FAP value of 1024 displaces a point by one whole FAPU distance (e.g. MNS0).
 FAPU_DIVISOR = 1024.0
 
+#: Largest magnitude of a FAP value: a half turn for rotations, eight FAPU distances for movements
+#: (far beyond any face, and small enough that arithmetic on streams never overflows).
+ROTATION_LIMIT = 314_160.0
+MOVEMENT_LIMIT = 8 * FAPU_DIVISOR
+
 #: Unit vectors of the positive directions, in face coordinates (+x face's left, +y up, +z out).
 DIRECTIONS: dict[str, tuple[float, float, float]] = {
     "up": (0.0, 1.0, 0.0),
@@ -49,6 +54,11 @@ class Fap:
     @property
     def is_rotation(self) -> bool:
         return self.unit == "AU"
+
+    @property
+    def limit(self) -> float:
+        """Largest magnitude a value of this FAP may have (see :data:`ROTATION_LIMIT`)."""
+        return ROTATION_LIMIT if self.is_rotation else MOVEMENT_LIMIT
 
 
 _B, _U = True, False

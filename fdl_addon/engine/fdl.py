@@ -21,12 +21,14 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from . import checks
 from .errors import FDLScriptError
 from .sandbox import Sandbox
 from .storyboard import ExpressionEntry, EyeEntry, VisemeEntry, parse_expressions, parse_eyes, parse_visemes
 
 MAX_SCRIPT_BYTES = 4 * 1024 * 1024
 BLENDINGS = ("coarticulation", "linear")
+MAX_SEED = 2**32 - 1
 HEAD_MODES = ("default", "none")
 
 _ALIASES = {"speechSound": "speakSound", "speechText": "speakText"}
@@ -61,13 +63,14 @@ class Scene:
 
 def run_script(path: Path) -> Sandbox:
     """Run one FDL/Lua file in a fresh sandbox."""
+    path = checks.input_file(path, "FDL script", error=FDLScriptError)
     try:
-        size = path.stat().st_size
-        if size > MAX_SCRIPT_BYTES:
-            raise FDLScriptError(f"script is too large ({size} bytes)", path)
-        raw = path.read_bytes()
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_SCRIPT_BYTES + 1)
     except OSError as exc:
         raise FDLScriptError(f"cannot read file: {exc.strerror}", path) from None
+    if len(raw) > MAX_SCRIPT_BYTES:
+        raise FDLScriptError(f"script is larger than {MAX_SCRIPT_BYTES // (1024 * 1024)} MB", path)
     if raw.startswith(b"\x1bLua"):
         raise FDLScriptError("binary (precompiled) Lua chunks are not allowed; give Lua source", path)
     try:
@@ -80,50 +83,62 @@ def run_script(path: Path) -> Sandbox:
     return sandbox
 
 
-def _get(sandbox: Sandbox, name: str, path: Path):
-    try:
-        return sandbox.get(name)
-    except ValueError as exc:
-        raise FDLScriptError(f"'{name}': {exc}", path) from None
-
-
 def _string_field(table: dict, name: str, path: Path) -> str | None:
     value = table.get(name)
     if value is None or value == "none":
         return None
-    if not isinstance(value, str) or not value.strip():
-        raise FDLScriptError(f"FDL.{name} must be a file name or \"none\", got {value!r}", path)
-    return value
+    return checks.text(value, f"FDL.{name} (a file name or \"none\")", path, error=FDLScriptError)
 
 
 def _file_field(table: dict, name: str, base: Path, path: Path) -> Path | None:
     value = _string_field(table, name, path)
     if value is None:
         return None
-    target = (base / value).resolve()
-    if not target.is_file():
-        raise FDLScriptError(f"FDL.{name}: file not found: {value} (looked in {base})", path)
-    return target
+    return checks.input_file(value, f"FDL.{name}", base, path, error=FDLScriptError)
 
 
 def _storyboard(file: Path | None, main: Sandbox, main_path: Path, global_name: str):
     """The raw table ``global_name`` from ``file`` if given, else from the main script."""
     if file is not None:
         sandbox, where = run_script(file), file
-        value = _get(sandbox, global_name, file)
+        value = sandbox.get(global_name)
         if value is None:
             raise FDLScriptError(f"the script defines no '{global_name} = {{...}}' table", file)
         return value, where
-    return _get(main, global_name, main_path), main_path
+    return main.get(global_name), main_path
 
 
-def _number_field(table, name, path, default, kind=float):
-    value = table.get(name, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise FDLScriptError(f"FDL.{name} must be a number, got {value!r}", path)
-    if kind is int and value != int(value):
-        raise FDLScriptError(f"FDL.{name} must be a whole number, got {value!r}", path)
-    return kind(value)
+def _number_field(table, name, path, default, low, high, kind=float):
+    return checks.number(table.get(name, default), f"FDL.{name}", low, high, path, whole=kind is int,
+                         error=FDLScriptError)
+
+
+def _choice(table, name, choices, path) -> str:
+    value = table.get(name, choices[0])
+    if not isinstance(value, str) or value not in choices:
+        raise FDLScriptError(f"FDL.{name} must be one of {', '.join(choices)}, got {checks.describe(value)}", path)
+    return value
+
+
+def _databases(table, base: Path, path: Path) -> list[Path]:
+    databases = table.get("expressionDatabase") or []
+    if isinstance(databases, str):
+        databases = [databases]
+    if not isinstance(databases, list):
+        raise FDLScriptError("FDL.expressionDatabase must be a file name or a list of file names, got "
+                             f"{checks.describe(databases)}", path)
+    return [checks.input_file(checks.text(name, f"FDL.expressionDatabase entry {i} (a file name)", path,
+                                          error=FDLScriptError),
+                              "FDL.expressionDatabase", base, path, error=FDLScriptError)
+            for i, name in enumerate(databases, 1)]
+
+
+def output_path(value: str | None, base: Path, path: Path) -> Path:
+    """Where a scene's ``output`` goes: a name inside the scene's folder, ``.fap`` added if missing."""
+    target = checks.name_inside(value or path.stem, "FDL.output", base, path, error=FDLScriptError)
+    if target.suffix.lower() != ".fap":
+        target = target.with_name(target.name + ".fap")
+    return target
 
 
 def load_scene(path: str | os.PathLike, expression_names: set[str] | None = None) -> Scene:
@@ -135,13 +150,13 @@ def load_scene(path: str | os.PathLike, expression_names: set[str] | None = None
     from .expressions import ExpressionDatabase
     from .visemes import viseme_number
 
-    path = Path(path).resolve()
+    path = checks.input_file(path, "FDL scene", error=FDLScriptError)
     base = path.parent
     main = run_script(path)
-    table = _get(main, "FDL", path)
+    table = main.get("FDL")
     if table is None:
         table = {}
-        if all(_get(main, g, path) is None for g in ("expressions", "eyes", "Sentence")):
+        if all(main.get(g) is None for g in ("expressions", "eyes", "Sentence")):
             raise FDLScriptError("no 'FDL = {...}' table (and no expressions, eyes or Sentence "
                                  "storyboard) in this script", path)
     if not isinstance(table, dict):
@@ -150,21 +165,11 @@ def load_scene(path: str | os.PathLike, expression_names: set[str] | None = None
         if key in _ALIASES:
             table[_ALIASES[key]] = table.pop(key)
         elif key not in _FIELDS:
-            hint = difflib.get_close_matches(str(key), _FIELDS, n=1)
-            raise FDLScriptError(f"unknown FDL field {key!r}" + (f" (did you mean {hint[0]!r}?)" if hint else ""),
-                                 path)
+            hint = difflib.get_close_matches(str(key)[:100], _FIELDS, n=1)
+            raise FDLScriptError(f"unknown FDL field {checks.describe(key)}"
+                                 + (f" (did you mean {hint[0]!r}?)" if hint else ""), path)
 
-    databases = table.get("expressionDatabase") or []
-    if isinstance(databases, str):
-        databases = [databases]
-    db_paths = []
-    for i, name in enumerate(databases, 1):
-        if not isinstance(name, str):
-            raise FDLScriptError(f"FDL.expressionDatabase entry {i} must be a file name", path)
-        db_path = (base / name).resolve()
-        if not db_path.is_file():
-            raise FDLScriptError(f"FDL.expressionDatabase: file not found: {name}", path)
-        db_paths.append(db_path)
+    db_paths = _databases(table, base, path)
     if expression_names is None:
         expression_names = set(ExpressionDatabase.load(db_paths).names())
 
@@ -180,19 +185,11 @@ def load_scene(path: str | os.PathLike, expression_names: set[str] | None = None
     raw, where = _storyboard(_file_field(table, "visemeScript", base, path), main, path, "Sentence")
     visemes = parse_visemes(raw, viseme_number, where) if raw is not None else None
 
-    blending = table.get("blending", "coarticulation")
-    if blending not in BLENDINGS:
-        raise FDLScriptError(f"FDL.blending must be one of {', '.join(BLENDINGS)}, got {blending!r}", path)
-    head = table.get("head", "default")
-    if head not in HEAD_MODES:
-        raise FDLScriptError(f"FDL.head must be one of {', '.join(HEAD_MODES)}, got {head!r}", path)
-    fps = _number_field(table, "fps", path, 25.0)
-    if not 1.0 <= fps <= 240.0:
-        raise FDLScriptError(f"FDL.fps must be between 1 and 240, got {fps}", path)
-    output = _string_field(table, "output", path) or path.stem
-    output_path = (base / output).resolve()
-    if output_path.suffix.lower() != ".fap":
-        output_path = output_path.with_name(output_path.name + ".fap")
-    return Scene(path=path, output=output_path, fps=fps, seed=_number_field(table, "seed", path, 0, int),
+    blending = _choice(table, "blending", BLENDINGS, path)
+    head = _choice(table, "head", HEAD_MODES, path)
+    fps = _number_field(table, "fps", path, 25.0, 1.0, 240.0)
+    seed = _number_field(table, "seed", path, 0, 0, MAX_SEED, int)
+    output = output_path(_string_field(table, "output", path), base, path)
+    return Scene(path=path, output=output, fps=fps, seed=seed,
                  speech=Speech(sound, text) if sound else None, expressions=expressions, eyes=eyes,
                  visemes=visemes, blending=blending, head=head, databases=db_paths)

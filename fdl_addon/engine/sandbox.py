@@ -1,132 +1,182 @@
-"""A sandboxed Lua runtime for FDL scripts (lupa, Lua 5.4).
+"""A sandboxed Lua runtime for FDL scripts (lupa, Lua 5.4), with limits no script can lift.
 
 FDL files are Lua so that scenes may compute their tables, but a scene file must not touch the
-file system, run programs, reach Python, or hang the engine. Scripts run in a fresh runtime with:
+file system, run programs, reach Python, or hang the engine. Each script runs in a fresh Lua state
+inside a worker process (:mod:`.luaworker`, started once and reused), which the engine kills when
+the script overruns its wall-clock limit — also inside one long C call, an error handler or a
+metamethod. Ctrl-C stops the wait (and the worker) at once.
 
-- an environment holding only pure functions (no ``os``, ``io``, ``require``, ``package``,
-  ``debug``, ``dofile``, ``loadfile``, ``coroutine``, ``collectgarbage``, ``string.dump``, no
-  ``python`` bridge), and ``load`` restricted to text chunks inside the same environment;
-- a memory cap (lupa's allocator limit) and an instruction budget plus a wall-clock limit,
-  enforced by a count hook installed before ``debug`` is hidden.
-
-Results come back as plain Python values: tables with keys 1..n become lists, other tables dicts.
+The worker restricts the environment to pure functions, caps memory (:data:`MAX_MEMORY`) and
+instructions, forbids ``__gc`` finalisers, and hands back the script's globals as plain Python
+values (raw access, limits on depth, entries and string bytes): tables with keys 1..n become lists,
+other tables dicts; functions become :class:`~.luaworker.LuaObject` placeholders.
 """
 
 from __future__ import annotations
 
+import io
 import os
+import pickle
+import queue
+import subprocess
+import sys
+import threading
 
-import lupa.lua54 as lupa
-
+from . import luaworker
 from .errors import FDLScriptError
+from .luaworker import HEADER, LuaObject
 
-MAX_MEMORY = 64 * 1024 * 1024         # bytes
+MAX_MEMORY = 64 * 1024 * 1024         # bytes of Lua memory per script
 MAX_INSTRUCTIONS = 200_000_000        # VM instructions per script
-MAX_SECONDS = 1.0                     # wall clock per script
+MAX_SECONDS = 1.0                     # CPU time per script, checked by the count hook
+#: Wall clock per script, enforced from outside: running, converting and closing the state.
+HARD_SECONDS = MAX_SECONDS + 1.5
+MAX_DEPTH = 32                        # nesting of the script's tables
+MAX_ENTRIES = 1_000_000               # values in all the script's tables together
+MAX_BYTES = 16 * 1024 * 1024          # bytes of all the script's strings together
 _HOOK_EVERY = 10_000                  # instructions between hook calls
+_START_SECONDS = 30.0                 # a worker that is not ready by then is broken
 # Lua cuts chunk names to 60 characters, so scripts run under a short name mapped back to the file.
 CHUNKNAME = "=FDL"
 
-# Runs once in the unrestricted runtime: builds the sandbox environment from a whitelist and
-# returns run(source, chunkname) that executes a chunk in it under the count hook.
-_BOOTSTRAP = r"""
-local sethook, getinfo, clock = debug.sethook, debug.getinfo, os.clock
-local load, pcall, error, tostring, type, pairs = load, pcall, error, tostring, type, pairs
-local max_count, max_seconds, every = ...
+__all__ = ["Sandbox", "LuaObject", "MAX_MEMORY", "MAX_SECONDS", "HARD_SECONDS"]
 
-local env = {}
-for _, name in ipairs({"assert", "error", "ipairs", "next", "pairs", "pcall", "rawequal", "rawget",
-    "rawlen", "rawset", "select", "setmetatable", "getmetatable", "tonumber", "tostring", "type",
-    "xpcall", "_VERSION"}) do
-  env[name] = _G[name]
-end
-for _, lib in ipairs({"math", "table", "utf8", "string"}) do
-  local copy = {}
-  for k, v in pairs(_G[lib]) do copy[k] = v end
-  env[lib] = copy
-end
-env.string.dump = nil
-getmetatable("").__index = env.string     -- ("x"):dump() must not reach the real library
-env._G = env
 
--- Once a limit is hit, no pcall/xpcall inside the script may swallow the abort.
-local aborted = nil
-local pack, unpack = table.pack, table.unpack
-local function rethrow(r)
-  if aborted then error(aborted, 0) end
-  return unpack(r, 1, r.n)
-end
-env.pcall = function(...) return rethrow(pack(pcall(...))) end
-env.xpcall = function(f, handler, ...)
-  return rethrow(pack(xpcall(f, function(e) if aborted then return e end return handler(e) end, ...)))
-end
-env.load = function(chunk, name, mode, _)
-  if type(chunk) ~= "string" then error("load: only source strings can be loaded in FDL", 2) end
-  if chunk:byte(1) == 27 then error("load: binary (precompiled) chunks are not allowed in FDL", 2) end
-  return load(chunk, name, "t", env)
-end
+class _WorkerFailed(Exception):
+    """The worker process overran its time, died, or sent something it should not have."""
 
-local function run(source, chunkname)
-  local fn, err = load(source, chunkname, "t", env)
-  if not fn then return false, "syntax", err end
-  local count, started = 0, clock()
-  sethook(function()
-    count = count + every
-    local reason = nil
-    if count > max_count then reason = "instruction budget exhausted" end
-    if clock() - started > max_seconds then reason = "time limit exceeded" end
-    if reason and not aborted then
-      local info = getinfo(2, "Sl")
-      local where = (info and info.source == chunkname and info.currentline or 0)
-      aborted = chunkname:sub(2) .. ":" .. where .. ": FDL_LIMIT: " .. reason
-    end
-    if aborted then error(aborted, 0) end
-  end, "", every)
-  local ok, res = pcall(fn)
-  sethook()
-  if aborted then return false, "runtime", aborted end
-  if not ok then return false, "runtime", tostring(res) end
-  return true, "ok", nil
-end
-return run, env
-"""
+
+class _Worker:
+    """The child process that runs scripts, one request at a time."""
+
+    def __init__(self):
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+        self.proc = subprocess.Popen([sys.executable, "-u", luaworker.__file__], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=env)
+        self._replies: queue.Queue = queue.Queue()
+        threading.Thread(target=self._read_replies, daemon=True).start()
+        if self._wait(_START_SECONDS) != b"R":
+            self.kill()
+            raise _WorkerFailed("the Lua worker did not start")
+
+    def _read_replies(self):
+        out = self.proc.stdout
+        try:
+            self._replies.put(out.read(1))
+            while True:
+                header = out.read(HEADER.size)
+                if len(header) < HEADER.size:
+                    break
+                size = HEADER.unpack(header)[0]
+                if size > 4 * MAX_BYTES + 64 * MAX_ENTRIES:
+                    break
+                self._replies.put(out.read(size))
+        except (OSError, ValueError):
+            pass
+        self._replies.put(None)
+
+    def _wait(self, seconds: float):
+        try:
+            return self._replies.get(timeout=seconds)
+        except queue.Empty:
+            return None
+
+    def request(self, source: bytes, chunkname: str, limits: dict, seconds: float):
+        body = pickle.dumps((source, chunkname, limits), protocol=pickle.HIGHEST_PROTOCOL)
+        try:
+            self.proc.stdin.write(HEADER.pack(len(body)) + body)
+            self.proc.stdin.flush()
+        except OSError:
+            raise _WorkerFailed("the Lua worker stopped") from None
+        reply = self._wait(seconds)
+        if not reply:
+            raise _WorkerFailed("time limit exceeded")
+        try:
+            return _ReplyUnpickler(io.BytesIO(reply)).load()
+        except Exception:  # noqa: BLE001 - a malformed reply is the worker's failure, whatever it is
+            raise _WorkerFailed("the Lua worker sent a malformed reply") from None
+
+    def kill(self):
+        try:
+            self.proc.kill()
+            self.proc.wait()
+        except OSError:
+            pass
+        for pipe in (self.proc.stdin, self.proc.stdout):
+            try:
+                pipe.close()
+            except OSError:
+                pass
+
+
+class _ReplyUnpickler(pickle.Unpickler):
+    """Replies hold only plain values and LuaObject placeholders."""
+
+    def find_class(self, module, name):
+        if name == "LuaObject" and module in ("__main__", luaworker.__name__):
+            return LuaObject
+        raise pickle.UnpicklingError(f"unexpected {module}.{name} in a reply")
+
+
+_lock = threading.Lock()
+_worker: _Worker | None = None
+
+
+def _execute(source: bytes, limits: dict, seconds: float):
+    """Run one script in the shared worker (started on first use, replaced after a failure)."""
+    global _worker
+    with _lock:
+        try:
+            if _worker is None or _worker.proc.poll() is not None:
+                _worker = _Worker()
+            return _worker.request(source, CHUNKNAME, limits, seconds)
+        except BaseException:                # a timeout, a dead worker, Ctrl-C: start afresh next time
+            if _worker is not None:
+                _worker.kill()
+                _worker = None
+            raise
 
 
 class Sandbox:
-    """One Lua runtime for one FDL file; call :meth:`run` then read globals with :meth:`get`."""
+    """Runs one FDL file; call :meth:`run` then read its globals with :meth:`get`."""
 
     def __init__(self, max_memory: int = MAX_MEMORY, max_instructions: int = MAX_INSTRUCTIONS,
                  max_seconds: float = MAX_SECONDS):
-        self._lua = lupa.LuaRuntime(register_eval=False, register_builtins=False,
-                                    unpack_returned_tuples=True, max_memory=max_memory,
-                                    attribute_filter=self._deny_attributes)
-        self._run, self.env = self._lua.execute(_BOOTSTRAP, max_instructions, max_seconds, _HOOK_EVERY)
-
-    @staticmethod
-    def _deny_attributes(obj, name, is_setting):
-        raise AttributeError("Python attribute access is not allowed in FDL scripts")
+        self._limits = {"memory": max_memory, "instructions": max_instructions, "seconds": max_seconds,
+                        "every": _HOOK_EVERY, "depth": MAX_DEPTH, "entries": MAX_ENTRIES, "bytes": MAX_BYTES}
+        self._hard_seconds = max_seconds + HARD_SECONDS - MAX_SECONDS
+        self._globals: dict = {}
 
     def run(self, source: str, path: str | os.PathLike) -> None:
         """Execute ``source`` (the text of ``path``); FDLScriptError on any failure."""
         if source.startswith("\x1bLua"):
             raise FDLScriptError("binary (precompiled) Lua chunks are not allowed; give Lua source", path)
+        if "\x00" in source:
+            raise FDLScriptError("script contains a NUL byte; give Lua source text", path)
         try:
-            ok, kind, message = self._run(source, CHUNKNAME)
-        except lupa.LuaMemoryError:
-            raise FDLScriptError("script exceeded the memory limit "
-                                 f"({MAX_MEMORY // (1024 * 1024)} MB)", path) from None
-        except lupa.LuaError as exc:
-            raise FDLScriptError(f"Lua error: {exc}", path) from None
-        if not ok:
+            kind, message, values = _execute(source.encode("utf-8", "surrogatepass"), self._limits,
+                                             self._hard_seconds)
+        except _WorkerFailed as exc:
+            raise FDLScriptError(f"script stopped: {exc} (an endless loop?)", path) from None
+        if kind == "memory":
+            raise _memory_error(path, None)
+        if kind == "convert":
+            raise FDLScriptError(f"the script's values cannot be used: {message}", path)
+        if kind != "ok":
             raise _script_error(kind, str(message), path)
+        self._globals = values
 
     def get(self, name: str):
-        """A global the script defined, converted to Python (None when absent)."""
-        return to_python(self.env[name])
+        """A global the script defined, as a plain Python value (None when absent)."""
+        return self._globals.get(name)
+
+
+def _memory_error(path, line) -> FDLScriptError:
+    return FDLScriptError(f"script exceeded the memory limit ({MAX_MEMORY // (1024 * 1024)} MB)", path, line)
 
 
 def _script_error(kind: str, message: str, path) -> FDLScriptError:
-    text, line = message, None
+    text, line = " ".join(message.split()), None        # one line, whatever the script raised
     prefix = CHUNKNAME[1:] + ":"
     if text.startswith(prefix):                    # "FDL:12: message"
         head, _, rest = text[len(prefix):].partition(":")
@@ -136,27 +186,10 @@ def _script_error(kind: str, message: str, path) -> FDLScriptError:
         reason = text.split("FDL_LIMIT:", 1)[1].strip()
         return FDLScriptError(f"script stopped: {reason} (an endless loop?)", path, line)
     if "not enough memory" in text:
-        return FDLScriptError("script exceeded the memory limit "
-                              f"({MAX_MEMORY // (1024 * 1024)} MB)", path, line)
+        return _memory_error(path, line)
     if "attempt to call a nil value" in text:
         text += " (os, io, require, dofile and other system functions are not available in FDL)"
+    if len(text) > 300:
+        text = text[:300] + "..."
     label = "syntax error" if kind == "syntax" else "Lua error"
     return FDLScriptError(f"{label}: {text}", path, line)
-
-
-def to_python(value, _depth: int = 0):
-    """Lua value -> Python: tables with keys 1..n become lists, other tables dicts."""
-    if _depth > 32:
-        raise ValueError("tables nested too deeply")
-    if lupa.lua_type(value) == "table":
-        items = list(value.items())
-        keys = [k for k, _ in items]
-        if all(isinstance(k, int) and not isinstance(k, bool) for k in keys) and \
-                sorted(keys) == list(range(1, len(keys) + 1)):
-            return [to_python(v, _depth + 1) for _, v in sorted(items, key=lambda kv: kv[0])]
-        return {k: to_python(v, _depth + 1) for k, v in items}
-    if lupa.lua_type(value) is not None:        # functions, userdata, threads
-        return value
-    if isinstance(value, float) and value.is_integer() and abs(value) < 2**53:
-        return value
-    return value

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from . import checks
 from .errors import FDLScriptError
+from .limits import MAX_SCENE_FRAMES, MAX_STORYBOARD_ENTRIES
 
 #: The eight gaze directions of the Eyes Alive model, plus the primary position.
 DIRECTIONS = ("left", "right", "up", "down", "upleft", "upright", "downleft", "downright", "center")
@@ -78,31 +80,43 @@ def _fail(where: str, index: int, message: str, path) -> FDLScriptError:
 
 
 def check_frames(value, where: str, index: int, path) -> int:
-    """A positive whole number of frames."""
+    """A positive whole number of frames, within the scene length limit."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _fail(where, index, f"duration must be a number of frames, got {value!r}", path)
+        raise _fail(where, index, f"duration must be a number of frames, got {checks.describe(value)}", path)
+    if value != value or value in (float("inf"), float("-inf")):
+        raise _fail(where, index, f"duration must be a finite number of frames, got {value}", path)
     if value != int(value):
         raise _fail(where, index, f"duration must be a whole number of frames, got {value!r}", path)
     if value <= 0:
         raise _fail(where, index, f"duration must be positive, got {value!r}", path)
+    if value > MAX_SCENE_FRAMES:
+        raise _fail(where, index, f"duration of {value:g} frames is over the limit of {MAX_SCENE_FRAMES}", path)
     return int(value)
 
 
-def _number(value, where, index, what, path) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _fail(where, index, f"{what} must be a number, got {value!r}", path)
-    return float(value)
+def _number(value, where, index, what, path, low: float, high: float) -> float:
+    return checks.number(value, f"{where} entry {index}: {what}", low, high, path, error=FDLScriptError)
 
 
 def _entry_list(raw, where: str, path) -> list[list]:
     if not isinstance(raw, list):
         raise FDLScriptError(f"'{where}' must be a list of entries like {{\"name\", frames}}", path)
+    if len(raw) > MAX_STORYBOARD_ENTRIES:
+        raise FDLScriptError(f"'{where}' has {len(raw)} entries; the limit is {MAX_STORYBOARD_ENTRIES}", path)
     for i, item in enumerate(raw, 1):
         if not isinstance(item, list) or not item:
-            raise _fail(where, i, f"must be a list like {{\"name\", frames}}, got {item!r}", path)
+            raise _fail(where, i, f"must be a list like {{\"name\", frames}}, got {checks.describe(item)}", path)
         if not isinstance(item[0], str):
-            raise _fail(where, i, f"the first value must be a name (a string), got {item[0]!r}", path)
+            raise _fail(where, i, f"the first value must be a name (a string), got {checks.describe(item[0])}",
+                        path)
     return raw
+
+
+def _total(entries: list, where: str, path) -> list:
+    total = sum(e.frames for e in entries)
+    if total > MAX_SCENE_FRAMES:
+        raise FDLScriptError(f"'{where}' lasts {total} frames; the limit is {MAX_SCENE_FRAMES}", path)
+    return entries
 
 
 def parse_expressions(raw, known: set[str], path, where="expressions") -> list[ExpressionEntry]:
@@ -111,15 +125,14 @@ def parse_expressions(raw, known: set[str], path, where="expressions") -> list[E
     for i, item in enumerate(_entry_list(raw, where, path), 1):
         name = item[0]
         if name not in known:
-            raise _fail(where, i, f"unknown expression {name!r} (known: {', '.join(sorted(known))})", path)
+            raise _fail(where, i, f"unknown expression {checks.describe(name)} "
+                                  f"(known: {', '.join(sorted(known))})", path)
         if len(item) not in (2, 3):
             raise _fail(where, i, f"expected {{name, frames[, intensity]}}, got {len(item)} values", path)
         frames = check_frames(item[1], where, i, path)
-        intensity = _number(item[2], where, i, "intensity", path) if len(item) == 3 else 1.0
-        if not 0.0 <= intensity <= 2.0:
-            raise _fail(where, i, f"intensity must be between 0 and 2, got {intensity}", path)
+        intensity = _number(item[2], where, i, "intensity", path, 0.0, 2.0) if len(item) == 3 else 1.0
         entries.append(ExpressionEntry(name, frames, intensity, i))
-    return entries
+    return _total(entries, where, path)
 
 
 def parse_visemes(raw, lookup, path, where="Sentence") -> list[VisemeEntry]:
@@ -128,11 +141,11 @@ def parse_visemes(raw, lookup, path, where="Sentence") -> list[VisemeEntry]:
     for i, item in enumerate(_entry_list(raw, where, path), 1):
         number = lookup(item[0])
         if number is None:
-            raise _fail(where, i, f"unknown viseme {item[0]!r}", path)
+            raise _fail(where, i, f"unknown viseme {checks.describe(item[0])}", path)
         if len(item) != 2:
             raise _fail(where, i, f"expected {{viseme, frames}}, got {len(item)} values", path)
         entries.append(VisemeEntry(item[0], number, check_frames(item[1], where, i, path), i))
-    return entries
+    return _total(entries, where, path)
 
 
 def parse_eyes(raw, path, where="eyes") -> list[EyeEntry]:
@@ -142,7 +155,8 @@ def parse_eyes(raw, path, where="eyes") -> list[EyeEntry]:
         name, args = item[0], item[1:]
         kinds = EYE_SIGNATURES.get(name)
         if kinds is None:
-            raise _fail(where, i, f"unknown eye behaviour {name!r} (known: {', '.join(EYE_SIGNATURES)})", path)
+            raise _fail(where, i, f"unknown eye behaviour {checks.describe(name)} "
+                                  f"(known: {', '.join(EYE_SIGNATURES)})", path)
         if len(args) != len(kinds):
             raise _fail(where, i, f"{name} takes {len(kinds)} arguments ({', '.join(kinds)}), "
                                   f"got {len(args)}", path)
@@ -150,28 +164,24 @@ def parse_eyes(raw, path, where="eyes") -> list[EyeEntry]:
         for kind, value in zip(kinds, args, strict=True):
             if kind == "direction":
                 if value not in DIRECTIONS:
-                    raise _fail(where, i, f"direction must be one of {', '.join(DIRECTIONS)}, got {value!r}", path)
+                    raise _fail(where, i, f"direction must be one of {', '.join(DIRECTIONS)}, "
+                                          f"got {checks.describe(value)}", path)
                 fields["direction"] = value
             elif kind == "magnitude":
-                mag = _number(value, where, i, "magnitude", path)
-                if not 0.0 <= mag <= 60.0:
-                    raise _fail(where, i, f"magnitude must be 0..60 degrees, got {mag}", path)
-                fields["magnitude"] = mag
+                fields["magnitude"] = _number(value, where, i, "magnitude", path, 0.0, 60.0)
             elif kind == "head":
                 if value not in ("yes", "no"):
-                    raise _fail(where, i, f"head must be \"yes\" or \"no\", got {value!r}", path)
+                    raise _fail(where, i, f"head must be \"yes\" or \"no\", got {checks.describe(value)}", path)
                 fields["head"] = value == "yes"
             elif kind == "mode":
                 if value not in GAZE_MODES:
-                    raise _fail(where, i, f"mode must be one of {', '.join(GAZE_MODES)}, got {value!r}", path)
+                    raise _fail(where, i, f"mode must be one of {', '.join(GAZE_MODES)}, "
+                                          f"got {checks.describe(value)}", path)
                 fields["mode"] = value
             elif kind == "param":
-                p = _number(value, where, i, "parameter", path)
-                if not 0.0 <= p <= 1.0:
-                    raise _fail(where, i, f"{name} parameters must be between 0 and 1, got {p}", path)
-                fields["params"].append(p)
+                fields["params"].append(_number(value, where, i, f"{name} parameter", path, 0.0, 1.0))
             else:
                 fields["frames"] = check_frames(value, where, i, path)
         fields["params"] = tuple(fields["params"])
         entries.append(EyeEntry(name, index=i, **fields))
-    return entries
+    return _total(entries, where, path)
