@@ -126,7 +126,7 @@ def test_binary_and_missing_files_are_clear_errors(tmp_path):
     binary.write_bytes(b"\x00\x01\x02garbage")
     with pytest.raises(FapFileError, match="binary"):
         read_fap_file(binary)
-    with pytest.raises(FapFileError, match="cannot read"):
+    with pytest.raises(FapFileError, match="file not found"):
         read_fap_file(tmp_path / "missing.fap")
 
 

@@ -106,7 +106,7 @@ def output_file(value, what: str = "output", *, error=FDLInputError) -> Path:
     target = Path(_path_text(value, what, None, error))
     folder = target.parent
     if not folder.is_dir():
-        raise error(f"{what}: the folder does not exist", folder)
+        raise error(f"{what}: the output folder does not exist", folder)
     if target.is_dir():
         raise error(f"{what} is a folder; give a file name", target)
     if target.exists() and not target.is_file():

@@ -1,7 +1,9 @@
 """Command line of the engine: ``python -m fdl_addon.engine run|info|align|pursuit``.
 
-Bad input ends with one line on stderr and exit code 2; an internal failure with one line and
-exit code 1 (set ``FDL_DEBUG=1`` for the traceback). Outputs are written atomically.
+Bad input (a bad file, field or option) ends with one line on stderr and exit code 2 — argparse's
+usage block too becomes one line; an internal failure with one line and exit code 1 (set
+``FDL_DEBUG=1`` for the traceback). Output locations are checked before the work starts, and
+outputs are written atomically (all or nothing).
 """
 
 from __future__ import annotations
@@ -13,15 +15,44 @@ import sys
 import warnings
 from pathlib import Path
 
+from . import checks
 from .errors import FDLInputError
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 
 
-def _positive(text: str) -> float:
-    value = float(text)
-    if not 0 < value <= 240:
-        raise argparse.ArgumentTypeError(f"must be between 0 and 240, got {text}")
+class OneLineParser(argparse.ArgumentParser):
+    """An argparse parser whose errors are one line (and exit code 2), with a hint for the usage."""
+
+    def error(self, message):
+        print(f"error: {self.prog}: {' '.join(message.split())} (see {self.prog} --help)", file=sys.stderr)
+        sys.exit(EXIT_BAD_INPUT)
+
+
+def rate(low: float, high: float):
+    """An argparse type: a finite number in (low, high]."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        if not low < value <= high:         # NaN fails this too
+            raise argparse.ArgumentTypeError(f"must be above {low:g} and at most {high:g}, got {text}")
+        return value
+    parse.__name__ = "frame rate"
+    return parse
+
+
+def seed(text: str) -> int:
+    """An argparse type: a random seed, 0 .. 2**32 - 1."""
+    from .fdl import MAX_SEED
+
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"must be between 0 and {MAX_SEED}, got {text}")
     return value
 
 
@@ -30,13 +61,10 @@ def cmd_run(args) -> int:
     from .fdl import load_scene
     from .scene import render_scene
 
+    out = checks.output_file(args.output) if args.output else None      # before the work starts
     scene = load_scene(args.fdl)
+    out = out or checks.output_file(scene.output)
     stream = render_scene(scene, fps=args.fps, seed=args.seed)
-    out = Path(args.output) if args.output else scene.output
-    if out.is_dir():
-        raise FDLInputError("output is a directory; give a file name", out)
-    if not out.parent.is_dir():
-        raise FDLInputError("output folder does not exist", out.parent)
     write_fap(stream, out)
     print(f"wrote {out} ({stream.n_frames} frames at {stream.fps:g} fps, "
           f"{len(stream.animated())} FAPs animated)")
@@ -48,7 +76,7 @@ def describe(path: Path) -> dict:
     from .fapfile import read_fap_file
     from .faps import fap
 
-    parsed = read_fap_file(path)
+    parsed = read_fap_file(path)       # every value finite and within its FAP's range
     s = parsed.stream
     animated = s.animated()
     ranges = {str(n): [float(s.values[:, n - 1].min()), float(s.values[:, n - 1].max())]
@@ -62,7 +90,7 @@ def describe(path: Path) -> dict:
 def cmd_info(args) -> int:
     info = describe(Path(args.fap))
     if args.json:
-        print(json.dumps(info))
+        print(json.dumps(info, allow_nan=False))
         return EXIT_OK
     print(f"{info['file']}: MPEG-4 FAP file version {info['version']}, name {info['name']!r}")
     print(f"  {info['frames']} frames at {info['fps']:g} fps ({info['duration']:.2f} s), "
@@ -76,14 +104,14 @@ def cmd_info(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m fdl_addon.engine",
+    parser = OneLineParser(prog="python -m fdl_addon.engine",
                                      description="FDL facial animation engine: FDL scenes to MPEG-4 FAP files.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     run = sub.add_parser("run", help="render an FDL scene to a .fap file")
     run.add_argument("fdl", help="the main FDL file")
     run.add_argument("-o", "--output", help="output .fap (default: the FDL's output field, beside the FDL)")
-    run.add_argument("--fps", type=_positive, help="frame rate of the output (default: the scene's, 25)")
-    run.add_argument("--seed", type=int, help="random seed (default: the scene's, 0)")
+    run.add_argument("--fps", type=rate(0, 240), help="frame rate of the output (default: the scene's, 25)")
+    run.add_argument("--seed", type=seed, help="random seed (default: the scene's, 0)")
     run.set_defaults(func=cmd_run)
     info = sub.add_parser("info", help="describe a .fap file")
     info.add_argument("fap")
@@ -107,17 +135,20 @@ def _add_optional(sub, module: str, adder: str) -> None:
 
 
 def _warn_line(message, category, filename, lineno, file=None, line=None):
-    print(f"warning: {message}", file=sys.stderr)
+    print(f"warning: {' '.join(str(message).split())}", file=sys.stderr)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:                    # --help, or a one-line usage error
+        return int(exc.code or 0)
     warnings.showwarning = _warn_line
     try:
         return int(args.func(args) or 0)
     except FDLInputError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
@@ -128,6 +159,7 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - one line for the user, traceback on request
         if os.environ.get("FDL_DEBUG"):
             raise
-        print(f"error: internal failure: {type(exc).__name__}: {exc} (set FDL_DEBUG=1 for details)",
+        print(f"error: internal failure: {type(exc).__name__}: {' '.join(str(exc).split())} "
+              "(set FDL_DEBUG=1 for details)",
               file=sys.stderr)
         return EXIT_FAILURE

@@ -15,15 +15,29 @@ Anything else is an error naming the file and line.
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from . import checks
+from .atomic import write_atomic
 from .errors import FapFileError
-from .faps import NUM_FAPS
+from .faps import FAPS, NUM_FAPS
+from .limits import MAX_SCENE_FRAMES
 from .stream import FapStream
+
+#: Highest frame rate a ``.fap`` file may declare.
+MAX_FPS = 1000.0
+#: Largest ``.fap`` file read (a 20-minute stream of all 68 FAPs at 60 fps is about 40 MB).
+MAX_FILE_BYTES = 128 * 1024 * 1024
+#: The shortest text one frame takes: a mask line of 68 flags and a frame number.
+MIN_FRAME_CHARS = 2 * NUM_FAPS + 2
+#: A file may leave frames out (they are interpolated), up to this many per frame it holds.
+MAX_GAP_FRAMES = 25
+#: Largest magnitude of each FAP's value, and of the FAP 1/2 fields.
+_LIMITS = np.array([f.limit for f in FAPS])
+_HIGH_LEVEL_LIMIT = 2**31 - 1
 
 
 @dataclass
@@ -68,31 +82,6 @@ def format_fap(stream: FapStream, name: str | None = None) -> str:
     return "".join(out)
 
 
-def write_atomic(path: str | os.PathLike, text: str, *, encoding: str = "utf-8", newline: str = "\n") -> None:
-    """Write ``text`` to ``path`` so that readers see the old file or the whole new one, never a
-    partial file: write a temporary file beside it, then rename. An existing file keeps its
-    permissions; a new one gets the usual ones (0666 less the umask)."""
-    path = Path(path)
-    if path.exists():
-        mode = path.stat().st_mode & 0o777
-    else:
-        umask = os.umask(0)
-        os.umask(umask)
-        mode = 0o666 & ~umask
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "w", encoding=encoding, newline=newline) as fh:
-            fh.write(text)
-        os.chmod(tmp, mode)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-
-
 def write_fap(stream: FapStream, path: str | os.PathLike, name: str | None = None) -> None:
     """Write ``stream`` to ``path`` atomically in the canonical ASCII layout."""
     write_atomic(path, format_fap(stream, name or Path(path).name), encoding="ascii")
@@ -110,9 +99,9 @@ def _number(token: str, path, lineno: int) -> float:
     try:
         value = float(token)
     except ValueError:
-        raise FapFileError(f"expected a number, got {token!r}", path, lineno) from None
+        raise FapFileError(f"expected a number, got {checks.describe(token)}", path, lineno) from None
     if not np.isfinite(value):
-        raise FapFileError(f"expected a finite number, got {token!r}", path, lineno)
+        raise FapFileError("expected a finite number", path, lineno)
     return value
 
 
@@ -120,13 +109,13 @@ _MASK_TOKENS = frozenset(("0", "1"))
 
 
 def _numbers(tokens: list[str], path, lineno: int) -> np.ndarray:
+    """The finite numbers of a value line."""
     try:
         values = np.array(tokens, dtype=np.float64)
     except ValueError:
         values = np.array([_number(t, path, lineno) for t in tokens])   # names the bad token
     if not np.isfinite(values).all():
-        bad = tokens[int(np.flatnonzero(~np.isfinite(values))[0])]
-        raise FapFileError(f"expected a finite number, got {bad!r}", path, lineno)
+        raise FapFileError("expected a finite number", path, lineno)
     return values
 
 
@@ -138,23 +127,29 @@ def parse_fap(text: str, path: str | os.PathLike = "<fap>") -> FapFile:
     except StopIteration:
         raise FapFileError("empty file: no '.fap' header", path) from None
     if len(header) < 4:
-        raise FapFileError(f"header must be '<version> <name> <fps> <frames>', got {' '.join(header)!r}",
-                           path, lineno)
+        raise FapFileError("header must be '<version> <name> <fps> <frames>'", path, lineno)
     version = header[0]
     _number(version, path, lineno)
+    if len(version) > 16:
+        raise FapFileError("the version is not a short number like 2.1", path, lineno)
     fps = _number(header[-2], path, lineno)
     count = _number(header[-1], path, lineno)
-    if not fps > 0:
-        raise FapFileError(f"frame rate must be positive, got {header[-2]}", path, lineno)
+    if not 0 < fps <= MAX_FPS:
+        raise FapFileError(f"frame rate must be above 0 and at most {MAX_FPS:g}", path, lineno)
     if count < 0 or not count.is_integer():
-        raise FapFileError(f"frame count must be a whole number, got {header[-1]}", path, lineno)
+        raise FapFileError("frame count must be a whole number", path, lineno)
+    # Nothing is allocated from the header or a frame number beyond what the text can hold.
+    most = min(max(len(text) // MIN_FRAME_CHARS, 1) * MAX_GAP_FRAMES, MAX_SCENE_FRAMES)
+    if count > most:
+        raise FapFileError(f"the header promises {count:.0f} frames; a file this size holds at most {most}",
+                           path, lineno)
     name = " ".join(header[1:-2])
 
     numbers, masks, rows, visemes, exprs = [], [], [], [], []
     for mask_line, tokens in lines:
         if len(tokens) < NUM_FAPS or not _MASK_TOKENS.issuperset(tokens):
-            raise FapFileError(f"expected a mask line of {NUM_FAPS} flags 0/1, got {len(tokens)} "
-                               f"tokens starting {' '.join(tokens[:4])!r}", path, mask_line)
+            raise FapFileError(f"expected a mask line of {NUM_FAPS} flags 0/1, got {len(tokens)} tokens",
+                               path, mask_line)
         mask = np.array([t == "1" for t in tokens[:NUM_FAPS]])
         try:
             lineno, vals = next(lines)
@@ -162,7 +157,10 @@ def parse_fap(text: str, path: str | os.PathLike = "<fap>") -> FapFile:
             raise FapFileError("mask line without its value line", path, mask_line) from None
         frame_no = _number(vals[0], path, lineno)
         if frame_no < 0 or not frame_no.is_integer():
-            raise FapFileError(f"frame number must be a whole number, got {vals[0]}", path, lineno)
+            raise FapFileError("frame number must be a whole number", path, lineno)
+        if frame_no > most:
+            raise FapFileError(f"frame number {frame_no:.0f} is beyond what a file this size holds (at most "
+                               f"{most} frames)", path, lineno)
         rest = _numbers(vals[1:], path, lineno)
         n_low = int(mask[2:].sum())
         m1, m2 = int(mask[0]), int(mask[1])
@@ -188,6 +186,8 @@ def parse_fap(text: str, path: str | os.PathLike = "<fap>") -> FapFile:
                                f"{' plus FAP 1/2' if m1 or m2 else ''}, but the line has {len(rest)} "
                                f"values", path, lineno)
         row[2:][mask[2:]] = rest[k:]
+        if np.any(np.abs(row) > _LIMITS) or np.any(np.abs(rest[:k]) > _HIGH_LEVEL_LIMIT):
+            raise FapFileError(f"frame {int(frame_no)}: a value is outside its FAP's range", path, lineno)
         numbers.append(int(frame_no))
         masks.append(mask)
         rows.append(row)
@@ -225,10 +225,14 @@ def _assemble(path, version, name, fps, count, numbers, masks, rows, visemes, ex
 
 def read_fap_file(path: str | os.PathLike) -> FapFile:
     """Read a ``.fap`` file with its header details."""
+    path = checks.input_file(path, "FAP file", error=FapFileError)
     try:
-        raw = Path(path).read_bytes()
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise FapFileError(f"cannot read file: {exc.strerror}", path) from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise FapFileError(f"file is larger than {MAX_FILE_BYTES // (1024 * 1024)} MB", path)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:

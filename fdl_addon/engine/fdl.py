@@ -159,6 +159,8 @@ def load_scene(path: str | os.PathLike, expression_names: set[str] | None = None
         if all(main.get(g) is None for g in ("expressions", "eyes", "Sentence")):
             raise FDLScriptError("no 'FDL = {...}' table (and no expressions, eyes or Sentence "
                                  "storyboard) in this script", path)
+    if table == []:                                 # an empty Lua table reads as an empty list
+        table = {}
     if not isinstance(table, dict):
         raise FDLScriptError("'FDL' must be a table of named fields", path)
     for key in list(table):

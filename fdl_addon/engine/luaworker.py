@@ -11,7 +11,7 @@ Inside the worker the script runs:
 - in an environment built from a whitelist of pure functions (no ``os``, ``io``, ``require``,
   ``debug``, ``coroutine``, ``collectgarbage``, ``string.dump``), with ``load`` limited to text
   chunks in the same environment, the string metatable locked, and no ``__gc`` finalisers;
-- under lupa's memory cap and a count hook (instruction budget, CPU time) that uses only values
+- under lupa's memory cap and a count hook (instruction budget, wall clock) that uses only values
   captured before the script runs, so a script that replaces library functions cannot disarm it.
 
 The hook cannot see time spent inside one C call (``string.rep``, a backtracking ``find``); for that
@@ -26,17 +26,18 @@ import pickle
 import signal
 import struct
 import sys
+import time
 
 HEADER = struct.Struct("<Q")          # the byte length of each pickled message
 
 # Runs once per script in an unrestricted state: builds the sandbox environment and returns
 # run(source, chunkname) -> kind, message (kind "ok", "syntax" or "runtime"), plus the env.
 BOOTSTRAP = r"""
-local sethook, getinfo, clock = debug.sethook, debug.getinfo, os.clock
+local sethook, getinfo = debug.sethook, debug.getinfo
 local load, pcall, xpcall, error, type, pairs = load, pcall, xpcall, error, type, pairs
 local rawget, setmetatable, tostring = rawget, setmetatable, tostring
 local pack, unpack = table.pack, table.unpack
-local max_count, max_seconds, every, label = ...
+local max_count, max_seconds, every, label, clock = ...
 
 local env = {}
 for _, name in ipairs({"assert", "error", "ipairs", "next", "pairs", "rawequal", "rawget",
@@ -202,7 +203,7 @@ def run_script(lupa, source: bytes, chunkname: str, limits: dict):
                           attribute_filter=_deny_attributes)
     try:
         run, env = lua.execute(BOOTSTRAP, limits["instructions"], limits["seconds"], limits["every"],
-                               chunkname[1:].encode())
+                               chunkname[1:].encode(), time.monotonic)
         kind, message = run(source, chunkname.encode())
         if kind != b"ok":
             return kind.decode(), _decode(message), None

@@ -28,7 +28,7 @@ from .luaworker import HEADER, LuaObject
 
 MAX_MEMORY = 64 * 1024 * 1024         # bytes of Lua memory per script
 MAX_INSTRUCTIONS = 200_000_000        # VM instructions per script
-MAX_SECONDS = 1.0                     # CPU time per script, checked by the count hook
+MAX_SECONDS = 1.0                     # wall clock per script, checked by the count hook
 #: Wall clock per script, enforced from outside: running, converting and closing the state.
 HARD_SECONDS = MAX_SECONDS + 1.5
 MAX_DEPTH = 32                        # nesting of the script's tables

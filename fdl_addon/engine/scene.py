@@ -9,10 +9,13 @@ is kept.
 
 from __future__ import annotations
 
+import math
 import os
 
+from .errors import FDLScriptError
 from .expressions import ExpressionDatabase, ExpressionModule
 from .fdl import Scene, load_scene
+from .limits import check_length
 from .stream import FapStream
 from .sync import synchronise
 from .track import FapModule
@@ -52,6 +55,9 @@ def render_scene(scene: Scene, fps: float | None = None, seed: int | None = None
     modules = {"expression": expression, "mouth": mouth_module(scene), "eyes": eye_module(scene)}
     active = {k: m for k, m in modules.items() if m is not None}
     n_frames = max([m.n_frames(rate) for m in active.values()] or [0])
+    check_length(n_frames, rate, "the scene", scene.path, FDLScriptError)
+    if fps is not None:
+        check_length(math.ceil(n_frames * fps / rate), fps, f"the scene at {fps:g} fps", scene.path, FDLScriptError)
     tracks = {k: m.render(n_frames, rate, seed + i) for i, (k, m) in enumerate(active.items())}
     stream = synchronise(n_frames, rate, idle_head=scene.head != "none", seed=seed,
                          name=scene.output.name, **tracks)

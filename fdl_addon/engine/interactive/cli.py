@@ -9,8 +9,11 @@ engine's dispatcher calls :func:`add_pursuit_parser` and prints any :class:`FDLI
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
+import contextlib
+import os
+import sys
 
+from .. import checks
 from ..errors import FDLInputError
 from ..fapfile import write_fap
 
@@ -22,8 +25,8 @@ def add_pursuit_parser(subparsers) -> argparse.ArgumentParser:
         description="Track the largest face in VIDEO (OpenCV Viola-Jones) and make the character's eyes "
                     "follow it (the paper's 'Following Faces' case study). Frames are taken as raw "
                     "camera images: a face on the image's left turns the eyes to the character's own left.")
-    parser.add_argument("video", type=Path, help="video file to track (anything OpenCV can read)")
-    parser.add_argument("-o", "--output", type=Path, required=True, help="the .fap file to write")
+    parser.add_argument("video", help="video file to track (anything OpenCV can read)")
+    parser.add_argument("-o", "--output", required=True, help="the .fap file to write")
     parser.add_argument("--fps", type=float, default=25.0, help="frame rate of the output (default 25)")
     parser.add_argument("--mirrored", action="store_true",
                         help="the video is mirrored left to right (a selfie preview)")
@@ -33,16 +36,38 @@ def add_pursuit_parser(subparsers) -> argparse.ArgumentParser:
     return parser
 
 
+@contextlib.contextmanager
+def _quiet_native_stderr():
+    """Silence what OpenCV and FFmpeg print straight to file descriptor 2 (our own errors come after)."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 def run_pursuit(args: argparse.Namespace) -> int:
     """Track ``args.video``, write ``args.output``; 0 on success, FDLInputError on bad input."""
+    from ..fdl import MAX_SEED
+
+    checks.number(args.fps, "--fps", 0, 1000, error=FDLInputError)
+    if args.fps <= 0:
+        raise FDLInputError(f"--fps must be above 0, got {args.fps:g}")
+    checks.number(args.seed, "--seed", 0, MAX_SEED, whole=True)
+    out = checks.output_file(args.output)            # before tracking the whole video
+    video = args.video
+    if os.path.lexists(video):                       # a missing one is the session's to report
+        video = checks.input_file(video, "video")
+    os.environ.setdefault("OPENCV_LOG_LEVEL", "OFF")
+    os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
     from .session import pursuit_video  # keeps ``--help`` free of OpenCV
 
-    if not args.fps > 0 or args.fps > 1000:
-        raise FDLInputError(f"--fps must be between 0 and 1000, got {args.fps:g}")
-    out_dir = args.output.parent
-    if str(out_dir) and not out_dir.is_dir():
-        raise FDLInputError("the output folder does not exist", out_dir)
-    stream = pursuit_video(args.video, fps=args.fps, mirrored=args.mirrored, head=args.head, seed=args.seed)
-    write_fap(stream, args.output)
-    print(f"{args.output}: {stream.n_frames} frames at {args.fps:g} fps from {args.video}")
+    with _quiet_native_stderr():
+        stream = pursuit_video(video, fps=args.fps, mirrored=args.mirrored, head=args.head, seed=args.seed)
+    write_fap(stream, out)
+    print(f"{out}: {stream.n_frames} frames at {args.fps:g} fps from {args.video}")
     return 0

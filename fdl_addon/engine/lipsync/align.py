@@ -18,7 +18,9 @@ import warnings
 
 import numpy as np
 
-from .audio import Audio, pcm_gain, read_wav
+from ..errors import AudioError
+from ..limits import MAX_SCENE_SECONDS, check_words
+from .audio import Audio, pcm_gain, read_header, read_wav
 from .chunking import FRAME, MAX_CHUNK, Activity, activity
 from .decoder import MIN_PHONE_FRAMES, Token, tokens_of
 from .longform import align_blocks
@@ -153,5 +155,13 @@ def _mismatch(phones: list[Phone], act: Activity, scores, tokens) -> list[str]:
 
 
 def align_files(sound: str | os.PathLike, text: str | os.PathLike) -> Alignment:
-    """Read a WAV and its transcript and align them (AudioError / FDLInputError for bad files)."""
-    return align(read_wav(sound), read_transcript(text), text)
+    """Read a WAV and its transcript and align them (AudioError / FDLInputError for bad files).
+    Recordings over the scene limit, and transcripts longer than the recording could hold, are
+    refused before anything is decoded."""
+    header = read_header(sound)
+    seconds = header.n_frames / header.rate
+    if seconds > MAX_SCENE_SECONDS:
+        raise AudioError(f"the recording lasts {seconds:.0f} s; the limit is {MAX_SCENE_SECONDS} s", sound)
+    words = read_transcript(text)
+    check_words(len(words), seconds, text)
+    return align(read_wav(sound), words, text)

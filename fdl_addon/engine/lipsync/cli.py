@@ -4,8 +4,9 @@
 [--fps 25]``. The TSV has the header ``start end phoneme word`` (tab-separated), one row per
 phoneme, seconds with millisecond precision, ARPAbet without stress digits, ``SIL`` for silence,
 the transcript word in its own spelling (empty for silence); UTF-8. The viseme script is the FDL
-``Sentence = {...}`` table at ``--fps``. Both are written atomically, and only after the
-alignment succeeded. A transcript that does not match the audio gives a warning, not an error.
+``Sentence = {...}`` table at ``--fps``. Both locations are checked before the alignment starts,
+and both files are written together, all or nothing, only after the alignment succeeded. A
+transcript that does not match the audio gives a warning, not an error.
 """
 
 from __future__ import annotations
@@ -13,8 +14,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..errors import FDLInputError
-from ..fapfile import write_atomic
+from .. import checks
+from ..atomic import write_all
+from ..cli import rate
 from .timeline import Alignment
 
 
@@ -30,35 +32,17 @@ def format_tsv(alignment: Alignment) -> str:
     return "\n".join(rows) + "\n"
 
 
-def _fps(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text}") from None
-    if not 0 < value <= 240:
-        raise argparse.ArgumentTypeError(f"must be between 0 and 240, got {text}")
-    return value
-
-
-def _check_output(path: Path) -> None:
-    if path.is_dir():
-        raise FDLInputError("output is a directory; give a file name", path)
-    if not path.parent.is_dir():
-        raise FDLInputError("output folder does not exist", path.parent)
-
-
 def cmd_align(args) -> int:
     from .align import align_files
     from .phonemes import viseme_segments
     from .script import format_script, n_frames_for, viseme_entries
 
-    outputs = [Path(args.phonemes)] + ([Path(args.visemes)] if args.visemes else [])
-    for out in outputs:
-        _check_output(out)
-    for given in (args.speech, args.transcript):
-        if not Path(given).is_file():
-            raise FDLInputError("file not found", given)
-    alignment = align_files(args.speech, args.transcript)
+    outputs = [checks.output_file(args.phonemes, "--phonemes")]
+    if args.visemes:
+        outputs.append(checks.output_file(args.visemes, "--visemes"))
+    speech = checks.input_file(args.speech, "recording")
+    transcript = checks.input_file(args.transcript, "transcript")
+    alignment = align_files(speech, transcript)
     tsv = format_tsv(alignment)
     script = None
     if args.visemes:
@@ -66,9 +50,7 @@ def cmd_align(args) -> int:
         entries = viseme_entries(viseme_segments(alignment.phones), args.fps, total)
         script = format_script(entries, f"Viseme script of {Path(args.speech).name}: {total} frames at "
                                         f"{args.fps:g} fps ({alignment.duration:.3f} s)")
-    write_atomic(outputs[0], tsv)
-    if script is not None:
-        write_atomic(outputs[1], script)
+    write_all(list(zip(outputs, [tsv] + ([script] if script is not None else []), strict=True)))
     words = len(alignment.words())
     print(f"aligned {words} words, {len(alignment.phones)} phonemes over {alignment.duration:.2f} s -> "
           + ", ".join(str(o) for o in outputs))
@@ -83,6 +65,6 @@ def add_align_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("transcript", metavar="TRANSCRIPT.txt", help="what is said, as plain text")
     parser.add_argument("--phonemes", required=True, metavar="OUT.tsv", help="phoneme table to write")
     parser.add_argument("--visemes", metavar="OUT.lua", help="also write the FDL viseme script")
-    parser.add_argument("--fps", type=_fps, default=25.0, help="frame rate of the viseme script (25)")
+    parser.add_argument("--fps", type=rate(0, 240), default=25.0, help="frame rate of the viseme script (25)")
     parser.set_defaults(func=cmd_align)
     return parser
