@@ -14,6 +14,7 @@ from pathlib import Path
 
 import bpy
 
+from ..engine.atomic import clean_leftovers, temp_path
 from ..engine.errors import FDLInputError
 from ..engine.fapfile import read_fap
 from ..engine.stream import FapStream
@@ -75,7 +76,8 @@ def save_blend(path: str | os.PathLike) -> None:
     path = Path(path)
     if not path.parent.is_dir():
         raise FDLInputError("output directory does not exist", path.parent)
-    tmp = path.with_name(f".{path.stem}.partial.blend")
+    clean_leftovers(path)                        # what a killed bake left behind
+    tmp = temp_path(path, ".blend")
     try:
         bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, compress=True)
         os.replace(tmp, path)

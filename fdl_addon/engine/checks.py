@@ -7,7 +7,7 @@ the file, so a bad value ends as one line and exit code 2:
 - :func:`text` — a string without NUL characters;
 - :func:`input_file` — a path field naming a regular file (no ``/proc``, devices or sockets);
 - :func:`name_inside` — a relative name that stays inside a folder (a scene's ``output``);
-- :func:`output_file` — a file the command can write, checked before the work starts;
+- :func:`output_file` — a file the command can write (tried out), checked before the work starts;
 - :func:`describe` — a short, bounded rendering of a value for messages.
 """
 
@@ -19,6 +19,7 @@ import reprlib
 import stat
 from pathlib import Path
 
+from .atomic import temp_path
 from .errors import FDLInputError
 
 #: Longest file name and path the engine accepts (the limits of common file systems).
@@ -111,8 +112,10 @@ def output_file(value, what: str = "output", *, error=FDLInputError) -> Path:
         raise error(f"{what} is a folder; give a file name", target)
     if target.exists() and not target.is_file():
         raise error(f"{what} is not a regular file", target)
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise error(f"{what}: cannot write in this folder (permission denied)", folder)
     if target.exists() and not os.access(target, os.W_OK):
         raise error(f"{what}: the file is read-only", target)
+    try:                                       # the one sure test: write a file there
+        os.unlink(temp_path(target))
+    except OSError as exc:
+        raise error(f"{what}: cannot write in this folder ({exc.strerror})", folder) from None
     return target

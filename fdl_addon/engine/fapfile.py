@@ -27,8 +27,8 @@ from .faps import FAPS, NUM_FAPS
 from .limits import MAX_SCENE_FRAMES
 from .stream import FapStream
 
-#: Highest frame rate a ``.fap`` file may declare.
-MAX_FPS = 1000.0
+#: Frame rates a ``.fap`` file may declare.
+MIN_FPS, MAX_FPS = 0.01, 1000.0
 #: Largest ``.fap`` file read (a 20-minute stream of all 68 FAPs at 60 fps is about 40 MB).
 MAX_FILE_BYTES = 128 * 1024 * 1024
 #: The shortest text one frame takes: a mask line of 68 flags and a frame number.
@@ -99,7 +99,7 @@ def _number(token: str, path, lineno: int) -> float:
     try:
         value = float(token)
     except ValueError:
-        raise FapFileError(f"expected a number, got {checks.describe(token)}", path, lineno) from None
+        raise FapFileError("expected a number", path, lineno) from None
     if not np.isfinite(value):
         raise FapFileError("expected a finite number", path, lineno)
     return value
@@ -134,8 +134,8 @@ def parse_fap(text: str, path: str | os.PathLike = "<fap>") -> FapFile:
         raise FapFileError("the version is not a short number like 2.1", path, lineno)
     fps = _number(header[-2], path, lineno)
     count = _number(header[-1], path, lineno)
-    if not 0 < fps <= MAX_FPS:
-        raise FapFileError(f"frame rate must be above 0 and at most {MAX_FPS:g}", path, lineno)
+    if not MIN_FPS <= fps <= MAX_FPS:
+        raise FapFileError(f"frame rate must be between {MIN_FPS:g} and {MAX_FPS:g}", path, lineno)
     if count < 0 or not count.is_integer():
         raise FapFileError("frame count must be a whole number", path, lineno)
     # Nothing is allocated from the header or a frame number beyond what the text can hold.

@@ -18,6 +18,7 @@ import io
 import os
 import pickle
 import queue
+import re
 import subprocess
 import sys
 import threading
@@ -189,6 +190,8 @@ def _script_error(kind: str, message: str, path) -> FDLScriptError:
         return _memory_error(path, line)
     if "attempt to call a nil value" in text:
         text += " (os, io, require, dofile and other system functions are not available in FDL)"
+    if kind == "syntax":               # the line is enough: never echo text of a file that is not Lua
+        text = re.sub(r" near '.*$", "", text)
     if len(text) > 300:
         text = text[:300] + "..."
     label = "syntax error" if kind == "syntax" else "Lua error"

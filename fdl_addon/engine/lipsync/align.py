@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import os
 import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -162,6 +163,10 @@ def align_files(sound: str | os.PathLike, text: str | os.PathLike) -> Alignment:
     seconds = header.n_frames / header.rate
     if seconds > MAX_SCENE_SECONDS:
         raise AudioError(f"the recording lasts {seconds:.0f} s; the limit is {MAX_SCENE_SECONDS} s", sound)
+    try:                                  # a first count before the (slower) normalisation
+        check_words(len(Path(text).read_bytes().split()), seconds, text)
+    except OSError:
+        pass                              # read_transcript reports it
     words = read_transcript(text)
     check_words(len(words), seconds, text)
     return align(read_wav(sound), words, text)
