@@ -51,8 +51,9 @@ class _Worker:
     """The child process that runs scripts, one request at a time."""
 
     def __init__(self):
+        # No site import (-S) for a fast start: the engine's own sys.path comes through PYTHONPATH.
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
-        self.proc = subprocess.Popen([sys.executable, "-u", luaworker.__file__], stdin=subprocess.PIPE,
+        self.proc = subprocess.Popen([sys.executable, "-S", luaworker.__file__], stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=env)
         self._replies: queue.Queue = queue.Queue()
         threading.Thread(target=self._read_replies, daemon=True).start()
