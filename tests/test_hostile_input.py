@@ -132,7 +132,10 @@ def test_align_refuses_a_transcript_the_recording_cannot_hold(tmp_path):
     text = tmp_path / "long.txt"
     text.write_text(" ".join(["hello"] * 200_000))
     result, elapsed = timed("align", SAMPLES / "speech.wav", text, "--phonemes", tmp_path / "out.tsv")
-    assert "200000 words" in assert_refused(result, elapsed, text)
+    assert "far more than 3.4 s of speech can hold" in assert_refused(result, elapsed, text)
+    text.write_text("a " * 1000)                                    # short, but 1000 words
+    result, elapsed = timed("align", SAMPLES / "speech.wav", text, "--phonemes", tmp_path / "out.tsv")
+    assert "1000 words" in assert_refused(result, elapsed, text)
     assert only_files(tmp_path) == ["long.txt"]
 
 

@@ -17,6 +17,8 @@ MAX_SCENE_FRAMES = 72_000
 MAX_STORYBOARD_ENTRIES = 10_000
 MAX_WORDS_PER_SECOND = 12
 SPARE_WORDS = 20
+#: Bytes a transcript may spend on each word it may hold (spelling, spaces, punctuation).
+BYTES_PER_WORD = 64
 
 
 def check_length(frames: int, fps: float, what: str, path=None, error=FDLInputError) -> None:
@@ -27,9 +29,12 @@ def check_length(frames: int, fps: float, what: str, path=None, error=FDLInputEr
         raise error(f"{what} lasts {frames / fps:.0f} s; the limit is {MAX_SCENE_SECONDS} s", path)
 
 
-def check_words(words: int, seconds: float, path=None, error=FDLInputError) -> None:
-    """A transcript of ``words`` words that ``seconds`` of speech could hold."""
+def check_words(words: int, seconds: float, path=None, error=FDLInputError, *, size: int | None = None) -> None:
+    """A transcript of ``words`` words (or of ``size`` bytes, when given) that ``seconds`` of speech
+    could hold."""
     most = int(MAX_WORDS_PER_SECOND * seconds) + SPARE_WORDS
+    if size is not None and size > BYTES_PER_WORD * most:
+        raise error(f"the transcript is {size} bytes, far more than {seconds:.1f} s of speech can hold", path)
     if words > most:
         raise error(f"the transcript has {words} words, far more than {seconds:.1f} s of speech can hold "
                     f"(at most {most})", path)

@@ -36,7 +36,7 @@ BOOTSTRAP = r"""
 local sethook, getinfo = debug.sethook, debug.getinfo
 local load, pcall, xpcall, error, type, pairs = load, pcall, xpcall, error, type, pairs
 local rawget, setmetatable, tostring = rawget, setmetatable, tostring
-local pack, unpack = table.pack, table.unpack
+local pack, unpack, byte = table.pack, table.unpack, string.byte
 local max_count, max_seconds, every, label, clock = ...
 
 local env = {}
@@ -75,7 +75,7 @@ env.xpcall = function(f, handler, ...)
 end
 env.load = function(chunk, name, mode, _)
   if type(chunk) ~= "string" then error("load: only source strings can be loaded in FDL", 2) end
-  if chunk:byte(1) == 27 then error("load: binary (precompiled) chunks are not allowed in FDL", 2) end
+  if byte(chunk, 1) == 27 then error("load: binary (precompiled) chunks are not allowed in FDL", 2) end
   return load(chunk, name, "t", env)
 end
 

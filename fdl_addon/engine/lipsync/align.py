@@ -164,6 +164,7 @@ def align_files(sound: str | os.PathLike, text: str | os.PathLike) -> Alignment:
     if seconds > MAX_SCENE_SECONDS:
         raise AudioError(f"the recording lasts {seconds:.0f} s; the limit is {MAX_SCENE_SECONDS} s", sound)
     try:                                  # a first count before the (slower) normalisation
+        check_words(0, seconds, text, size=os.path.getsize(text))
         check_words(len(Path(text).read_bytes().split()), seconds, text)
     except OSError:
         pass                              # read_transcript reports it
