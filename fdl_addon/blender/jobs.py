@@ -78,6 +78,7 @@ def save_blend(path: str | os.PathLike) -> None:
         raise FDLInputError("output directory does not exist", path.parent)
     clean_leftovers(path)                        # what a killed bake left behind
     tmp = temp_path(path, ".blend")
+    tmp.unlink()                                 # Blender would keep an existing file as ".blend1"
     try:
         bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, compress=True)
         os.replace(tmp, path)

@@ -17,12 +17,20 @@ def run(*args):
                           capture_output=True, text=True, timeout=180)
 
 
+def _dead_pid() -> int:
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()
+    return proc.pid
+
+
 def test_bake_a_fap_file_onto_a_rig_and_save(tmp_path):
     out = tmp_path / "joy.blend"
+    killed = tmp_path / f".joy.blend.{_dead_pid()}.x7y8z9w0.tmp.blend@"      # what a killed bake leaves
+    killed.write_bytes(b"BLENDER-v")
     done = run(JOY, "--rig", RIG_FILES["long"], "--out", out)
     assert done.returncode == 0, done.stderr
     assert "baked" in done.stdout and out.exists()
-    assert not list(tmp_path.glob(".*partial*"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["joy.blend"]
     bpy.ops.wm.open_mainfile(filepath=str(out), load_ui=False)
     key = bpy.data.objects["LongHead"].data.shape_keys
     assert action_api.is_owned(key.animation_data.action)
