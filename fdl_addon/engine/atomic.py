@@ -18,7 +18,7 @@ from pathlib import Path
 
 
 def _alive(pid: int) -> bool:
-    if pid == os.getpid():
+    if pid == os.getpid() or os.name == "nt":      # on Windows, signal 0 would be a Ctrl-C event
         return True
     try:
         os.kill(pid, 0)

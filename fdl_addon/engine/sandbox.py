@@ -14,6 +14,7 @@ other tables dicts; functions become :class:`~.luaworker.LuaObject` placeholders
 
 from __future__ import annotations
 
+import atexit
 import io
 import os
 import pickle
@@ -55,6 +56,7 @@ class _Worker:
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
         self.proc = subprocess.Popen([sys.executable, "-S", luaworker.__file__], stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=env)
+        self.owner = os.getpid()                 # a forked engine starts a worker of its own
         self._replies: queue.Queue = queue.Queue()
         threading.Thread(target=self._read_replies, daemon=True).start()
         if self._wait(_START_SECONDS) != b"R":
@@ -129,7 +131,8 @@ def _execute(source: bytes, limits: dict, seconds: float):
     global _worker
     with _lock:
         try:
-            if _worker is None or _worker.proc.poll() is not None:
+            if _worker is None or _worker.owner != os.getpid() or _worker.proc.poll() is not None:
+                _worker = None
                 _worker = _Worker()
             return _worker.request(source, CHUNKNAME, limits, seconds)
         except BaseException:                # a timeout, a dead worker, Ctrl-C: start afresh next time
@@ -137,6 +140,12 @@ def _execute(source: bytes, limits: dict, seconds: float):
                 _worker.kill()
                 _worker = None
             raise
+
+
+@atexit.register
+def _stop_worker() -> None:
+    if _worker is not None and _worker.owner == os.getpid():
+        _worker.kill()
 
 
 class Sandbox:
