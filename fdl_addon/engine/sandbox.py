@@ -59,7 +59,12 @@ class _Worker:
         self.owner = os.getpid()                 # a forked engine starts a worker of its own
         self._replies: queue.Queue = queue.Queue()
         threading.Thread(target=self._read_replies, daemon=True).start()
-        if self._wait(_START_SECONDS) != b"R":
+        try:
+            ready = self._wait(_START_SECONDS) == b"R"
+        except BaseException:                    # Ctrl-C while it starts
+            self.kill()
+            raise
+        if not ready:
             self.kill()
             raise _WorkerFailed("the Lua worker did not start")
 
