@@ -156,7 +156,8 @@ def _fap_text(rng: random.Random, seeds: list[str]) -> str:
     for _ in range(rng.randint(1, 3)):
         if not lines:
             break
-        i = rng.randrange(len(lines))
+        values = [k for k, line in enumerate(lines) if 0 < len(line.split()) < 68]
+        i = rng.choice(values) if values and rng.random() < 0.6 else rng.randrange(len(lines))
         tokens = lines[i].split()
         roll = rng.random()
         if roll < 0.5 and tokens:
@@ -217,9 +218,8 @@ def _wav_bytes(rng: random.Random) -> bytes:
     raw = bytearray(buffer.getvalue())
     for _ in range(rng.randint(1, 4)):
         roll = rng.random()
-        if roll < 0.5:                                  # a header field
-            at = rng.randrange(44)
-            raw[at] = rng.randrange(256)
+        if roll < 0.5 and len(raw) > 44:                # a header field
+            raw[rng.randrange(44)] = rng.randrange(256)
         elif roll < 0.8:                                # a 32-bit size or rate
             at = rng.choice([4, 16, 24, 28, 40])
             raw[at:at + 4] = struct.pack("<I", rng.choice([0, 1, 0xFFFFFFFF, 0x7FFFFFFF, 3, 44, 10**9]))
