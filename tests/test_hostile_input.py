@@ -243,6 +243,7 @@ def test_info_json_is_strict_json_or_a_clean_refusal(tmp_path):
     mask = " ".join(["0", "0", "1"] + ["0"] * 65)
     cases = {"slow.fap": f"2.1 x 1e-300 2\n{mask}\n0 5\n{mask}\n1 6\n",
              "big.fap": f"2.1 x 25 2\n{mask}\n0 1e308\n{mask}\n1 -1e308\n",
+             "viseme.fap": "2.1 x 25 1\n1 " + " ".join(["0"] * 67) + "\n0 99999999999999999999\n",
              "ok.fap": f"2.1 x 0.5 2\n{mask}\n0 5\n{mask}\n1 6\n"}
     for name, text in cases.items():
         (tmp_path / name).write_text(text)

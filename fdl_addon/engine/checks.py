@@ -28,7 +28,8 @@ PATH_MAX = 4096
 #: Pseudo file systems whose "files" are not user data.
 _SYSTEM_ROOTS = ("/proc", "/sys", "/dev")
 
-_short = reprlib.Repr(maxlevel=2, maxlist=4, maxdict=4, maxstring=40, maxother=40)
+_short = reprlib.Repr()
+_short.maxlevel, _short.maxlist, _short.maxdict, _short.maxstring, _short.maxother = 2, 4, 4, 40, 40
 
 
 def describe(value) -> str:

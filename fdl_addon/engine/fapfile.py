@@ -166,28 +166,19 @@ def parse_fap(text: str, path: str | os.PathLike = "<fap>") -> FapFile:
         m1, m2 = int(mask[0]), int(mask[1])
         row, vis, exp = np.zeros(NUM_FAPS), np.zeros(4, np.int64), np.zeros(6, np.int64)
         if len(rest) == 4 * m1 + 6 * m2 + n_low:
-            k = 0
-            if m1:
-                vis[:] = rest[0:4]
-                k = 4
-            if m2:
-                exp[:] = rest[k:k + 6]
-                k += 6
+            sizes = (4 * m1, 6 * m2)
         elif len(rest) == m1 + m2 + n_low:          # Greta/VREng: one number per high-level FAP
-            k = 0
-            if m1:
-                vis[0] = rest[0]
-                k = 1
-            if m2:
-                exp[0] = rest[k]
-                k += 1
+            sizes = (m1, m2)
         else:
             raise FapFileError(f"frame {int(frame_no)}: the mask sets {n_low} FAPs"
                                f"{' plus FAP 1/2' if m1 or m2 else ''}, but the line has {len(rest)} "
                                f"values", path, lineno)
+        k = sum(sizes)
         row[2:][mask[2:]] = rest[k:]
         if np.any(np.abs(row) > _LIMITS) or np.any(np.abs(rest[:k]) > _HIGH_LEVEL_LIMIT):
             raise FapFileError(f"frame {int(frame_no)}: a value is outside its FAP's range", path, lineno)
+        vis[:sizes[0]] = rest[:sizes[0]]
+        exp[:sizes[1]] = rest[sizes[0]:k]
         numbers.append(int(frame_no))
         masks.append(mask)
         rows.append(row)
