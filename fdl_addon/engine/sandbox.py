@@ -45,7 +45,10 @@ __all__ = ["Sandbox", "LuaObject", "MAX_MEMORY", "MAX_SECONDS", "HARD_SECONDS"]
 
 
 class _WorkerFailed(Exception):
-    """The worker process overran its time, died, or sent something it should not have."""
+    """The worker process overran its time, died, or sent something it should not have: the
+    script's fault, reported as ``str(exc)`` after "script stopped: "."""
+
+_TIMEOUT = object()          # what _wait returns when no reply came in time
 
 
 class _Worker:
@@ -64,9 +67,9 @@ class _Worker:
         except BaseException:                    # Ctrl-C while it starts
             self.kill()
             raise
-        if not ready:
+        if not ready:                            # a broken installation, not a bad script
             self.kill()
-            raise _WorkerFailed("the Lua worker did not start")
+            raise RuntimeError(f"the Lua worker ({luaworker.__file__}) did not start")
 
     def _read_replies(self):
         out = self.proc.stdout
@@ -88,7 +91,7 @@ class _Worker:
         try:
             return self._replies.get(timeout=seconds)
         except queue.Empty:
-            return None
+            return _TIMEOUT
 
     def request(self, source: bytes, chunkname: str, limits: dict, seconds: float):
         body = pickle.dumps((source, chunkname, limits), protocol=pickle.HIGHEST_PROTOCOL)
@@ -98,8 +101,10 @@ class _Worker:
         except OSError:
             raise _WorkerFailed("the Lua worker stopped") from None
         reply = self._wait(seconds)
+        if reply is _TIMEOUT:
+            raise _WorkerFailed(f"time limit exceeded ({seconds:g} s; an endless loop?)")
         if not reply:
-            raise _WorkerFailed("time limit exceeded")
+            raise _WorkerFailed("the script brought the Lua worker down (too much memory?)")
         try:
             return _ReplyUnpickler(io.BytesIO(reply)).load()
         except Exception:  # noqa: BLE001 - a malformed reply is the worker's failure, whatever it is
@@ -173,7 +178,7 @@ class Sandbox:
             kind, message, values = _execute(source.encode("utf-8", "surrogatepass"), self._limits,
                                              self._hard_seconds)
         except _WorkerFailed as exc:
-            raise FDLScriptError(f"script stopped: {exc} (an endless loop?)", path) from None
+            raise FDLScriptError(f"script stopped: {exc}", path) from None
         if kind == "memory":
             raise _memory_error(path, None)
         if kind == "convert":
