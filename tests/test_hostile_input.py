@@ -85,17 +85,32 @@ def test_metamethods_on_results_are_never_called(tmp_path):
     assert elapsed < LIMIT and (tmp_path / "meta.fap").exists()
 
 
+def _children(pid: int) -> list[int]:
+    try:
+        with open(f"/proc/{pid}/task/{pid}/children") as fh:
+            return [int(p) for p in fh.read().split()]
+    except OSError:
+        return []
+
+
 def test_ctrl_c_stops_a_script_stuck_in_a_c_call(tmp_path):
     scene = tmp_path / "stuck.fdl"
     scene.write_text('local s = string.rep("", 2^62)\n')
     proc = subprocess.Popen([sys.executable, "-m", "fdl_addon.engine", "run", str(scene)], cwd=REPO,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(1.0)
+    deadline = time.monotonic() + 30
+    while not _children(proc.pid) and time.monotonic() < deadline:     # the Lua worker is running
+        time.sleep(0.02)
+    workers = _children(proc.pid)
+    assert workers, "the engine started no Lua worker process"
+    time.sleep(0.3)
     proc.send_signal(signal.SIGINT)
     started = time.monotonic()
     _, err = proc.communicate(timeout=30)
     assert time.monotonic() - started < 1.0
     assert proc.returncode == 1 and err.strip() == "error: interrupted"
+    with pytest.raises(ProcessLookupError):                          # the worker went with it
+        os.kill(workers[0], 0)
 
 
 # -- size caps ----------------------------------------------------------------------------------
