@@ -136,12 +136,13 @@ class ConversionError(Exception):
 class Converter:
     """Lua values -> Python with raw access only: tables with keys 1..n become lists, others dicts."""
 
-    def __init__(self, lupa, max_depth: int, max_entries: int, max_bytes: int):
+    def __init__(self, lupa, identity, max_depth: int, max_entries: int, max_bytes: int):
         self._lua_type = lupa.lua_type
+        self._identity = identity       # table -> a number of its own (lupa wraps it anew each time)
         self.max_depth, self.max_entries, self.max_bytes = max_depth, max_entries, max_bytes
         self.entries = self.bytes = 0
-        self._done: dict = {}           # id of a table's wrapper target -> converted value
-        self._open: set = set()
+        self._done: dict = {}           # table number -> its converted value
+        self._open: set = set()         # tables being converted (a cycle meets one again)
 
     def _text(self, raw: bytes) -> str:
         self.bytes += len(raw)
@@ -165,7 +166,7 @@ class Converter:
             return key
         raise ConversionError(f"a table key is a {self._lua_type(key)}; keys must be names or numbers")
 
-    def value(self, value, depth: int = 0, identity=None):
+    def value(self, value, depth: int = 0):
         if isinstance(value, bytes):
             return self._text(value)
         kind = self._lua_type(value)
@@ -175,7 +176,7 @@ class Converter:
             return LuaObject(kind)
         if depth >= self.max_depth:
             raise ConversionError(f"tables nested more than {self.max_depth} levels deep")
-        tag = identity(value)
+        tag = self._identity(value)
         if tag in self._done:
             return self._done[tag]
         if tag in self._open:
@@ -188,9 +189,9 @@ class Converter:
         keys = [k for k, _ in items]
         if all(type(k) is int for k in keys) and sorted(keys) == list(range(1, len(keys) + 1)):
             items.sort(key=lambda kv: kv[0])
-            result = [self.value(v, depth + 1, identity) for _, v in items]
+            result = [self.value(v, depth + 1) for _, v in items]
         else:
-            result = {k: self.value(v, depth + 1, identity) for k, v in items}
+            result = {k: self.value(v, depth + 1) for k, v in items}
         self._open.discard(tag)
         self._done[tag] = result
         return result
@@ -207,11 +208,10 @@ def run_script(lupa, source: bytes, chunkname: str, limits: dict):
         kind, message = run(source, chunkname.encode())
         if kind != b"ok":
             return kind.decode(), _decode(message), None
-        # The identity of a table: a Lua-side lookup, since lupa makes a new wrapper each time.
         ids = lua.execute("local ids, n = setmetatable({}, {__mode = 'k'}), 0\n"
                           "return function(t) local i = ids[t] if not i then n = n + 1; ids[t] = n; "
                           "i = n end return i end")
-        convert = Converter(lupa, limits["depth"], limits["entries"], limits["bytes"])
+        convert = Converter(lupa, ids, limits["depth"], limits["entries"], limits["bytes"])
         rawget = lua.eval("rawget")
         names = [k for k in env.keys() if isinstance(k, bytes)]
         result = {}
@@ -219,7 +219,7 @@ def run_script(lupa, source: bytes, chunkname: str, limits: dict):
             convert.count()
             name = convert.value(raw_name)
             if name not in BASE_NAMES:
-                result[name] = convert.value(rawget(env, raw_name), identity=ids)
+                result[name] = convert.value(rawget(env, raw_name))
         return "ok", None, result
     except lupa.LuaMemoryError:
         return "memory", None, None
