@@ -14,8 +14,7 @@ import os
 import sys
 
 from .. import checks
-from ..errors import FDLInputError
-from ..fapfile import write_fap
+from ..fapfile import MAX_FPS, MIN_FPS, write_fap
 
 
 def add_pursuit_parser(subparsers) -> argparse.ArgumentParser:
@@ -54,9 +53,7 @@ def run_pursuit(args: argparse.Namespace) -> int:
     """Track ``args.video``, write ``args.output``; 0 on success, FDLInputError on bad input."""
     from ..fdl import MAX_SEED
 
-    checks.number(args.fps, "--fps", 0, 1000, error=FDLInputError)
-    if args.fps <= 0:
-        raise FDLInputError(f"--fps must be above 0, got {args.fps:g}")
+    checks.number(args.fps, "--fps", MIN_FPS, MAX_FPS)    # what a .fap file may declare
     checks.number(args.seed, "--seed", 0, MAX_SEED, whole=True)
     out = checks.output_file(args.output)            # before tracking the whole video
     video = args.video
