@@ -67,7 +67,7 @@ def main() -> None:
     print(f"scene load ({scripts} scripts), median of {REPEAT}:")
     print(f"  baseline: Lua inside the engine's process        {1000 * baseline:7.1f} ms")
     print(f"  worker process, warm                             {1000 * warm:7.1f} ms  "
-          f"(+{1000 * (warm - baseline) / scripts:.2f} ms a script)")
+          f"({1000 * (warm - baseline) / scripts:+.2f} ms a script)")
     print(f"  worker process, first load (starts the worker)   {1000 * cold:7.1f} ms")
     print(f"  after a script was killed (restarts the worker)  {1000 * restart:7.1f} ms")
 
