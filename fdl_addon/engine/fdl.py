@@ -25,6 +25,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from . import checks
 from .errors import FDLInputError, FDLScriptError
 from .look import LOOK_FIELDS, Look, discovered_tables
 from .sandbox import Sandbox
@@ -41,6 +42,7 @@ from .storyboard import (
 
 MAX_SCRIPT_BYTES = 4 * 1024 * 1024
 BLENDINGS = ("coarticulation", "linear")
+MAX_SEED = 2**32 - 1
 HEAD_MODES = ("default", "none")
 
 _ALIASES = {"speechSound": "speakSound", "speechText": "speakText"}
@@ -78,13 +80,14 @@ class Scene:
 
 def run_script(path: Path) -> Sandbox:
     """Run one FDL/Lua file in a fresh sandbox."""
+    path = checks.input_file(path, "FDL script", error=FDLScriptError)
     try:
-        size = path.stat().st_size
-        if size > MAX_SCRIPT_BYTES:
-            raise FDLScriptError(f"script is too large ({size} bytes)", path)
-        raw = path.read_bytes()
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_SCRIPT_BYTES + 1)
     except OSError as exc:
         raise FDLScriptError(f"cannot read file: {exc.strerror}", path) from None
+    if len(raw) > MAX_SCRIPT_BYTES:
+        raise FDLScriptError(f"script is larger than {MAX_SCRIPT_BYTES // (1024 * 1024)} MB", path)
     if raw.startswith(b"\x1bLua"):
         raise FDLScriptError("binary (precompiled) Lua chunks are not allowed; give Lua source", path)
     try:
@@ -97,50 +100,49 @@ def run_script(path: Path) -> Sandbox:
     return sandbox
 
 
-def _get(sandbox: Sandbox, name: str, path: Path):
-    try:
-        return sandbox.get(name)
-    except ValueError as exc:
-        raise FDLScriptError(f"'{name}': {exc}", path) from None
-
-
 def _string_field(table: dict, name: str, path: Path) -> str | None:
     value = table.get(name)
     if value is None or value == "none":
         return None
-    if not isinstance(value, str) or not value.strip():
-        raise FDLScriptError(f"FDL.{name} must be a file name or \"none\", got {value!r}", path)
-    return value
+    return checks.text(value, f"FDL.{name} (a file name or \"none\")", path, error=FDLScriptError)
 
 
 def _file_field(table: dict, name: str, base: Path, path: Path) -> Path | None:
     value = _string_field(table, name, path)
     if value is None:
         return None
-    target = (base / value).resolve()
-    if not target.is_file():
-        raise FDLScriptError(f"FDL.{name}: file not found: {value} (looked in {base})", path)
-    return target
+    return checks.input_file(value, f"FDL.{name}", base, path, error=FDLScriptError)
 
 
 def _storyboard(file: Path | None, main: Sandbox, main_path: Path, global_name: str):
     """The raw table ``global_name`` from ``file`` if given, else from the main script."""
     if file is not None:
         sandbox, where = run_script(file), file
-        value = _get(sandbox, global_name, file)
+        value = sandbox.get(global_name)
         if value is None:
             raise FDLScriptError(f"the script defines no '{global_name} = {{...}}' table", file)
         return value, where
-    return _get(main, global_name, main_path), main_path
+    return main.get(global_name), main_path
 
 
-def _number_field(table, name, path, default, kind=float):
-    value = table.get(name, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise FDLScriptError(f"FDL.{name} must be a number, got {value!r}", path)
-    if kind is int and value != int(value):
-        raise FDLScriptError(f"FDL.{name} must be a whole number, got {value!r}", path)
-    return kind(value)
+def _number_field(table, name, path, default, low, high, kind=float):
+    return checks.number(table.get(name, default), f"FDL.{name}", low, high, path, whole=kind is int,
+                         error=FDLScriptError)
+
+
+def _choice(table, name, choices, path) -> str:
+    value = table.get(name, choices[0])
+    if not isinstance(value, str) or value not in choices:
+        raise FDLScriptError(f"FDL.{name} must be one of {', '.join(choices)}, got {checks.describe(value)}", path)
+    return value
+
+
+def output_path(value: str | None, base: Path, path: Path) -> Path:
+    """Where a scene's ``output`` goes: a name inside the scene's folder, ``.fap`` added if missing."""
+    target = checks.name_inside(value or path.stem, "FDL.output", base, path, error=FDLScriptError)
+    if target.suffix.lower() != ".fap":
+        target = target.with_name(target.name + ".fap")
+    return target
 
 
 def load_scene(path: str | os.PathLike, expression_names: set[str] | None = None) -> Scene:
@@ -152,24 +154,26 @@ def load_scene(path: str | os.PathLike, expression_names: set[str] | None = None
     from .look import expression_database
     from .visemes import viseme_number
 
-    path = Path(path).resolve()
+    path = checks.input_file(path, "FDL scene", error=FDLScriptError)
     base = path.parent
     main = run_script(path)
-    table = _get(main, "FDL", path)
+    table = main.get("FDL")
     if table is None:
         table = {}
-        if all(_get(main, g, path) is None for g in ("expressions", "eyes", "head", "Sentence")):
+        if all(main.get(g) is None for g in ("expressions", "eyes", "head", "Sentence")):
             raise FDLScriptError("no 'FDL = {...}' table (and no expressions, eyes, head or Sentence "
                                  "storyboard) in this script", path)
+    if table == []:                                 # an empty Lua table reads as an empty list
+        table = {}
     if not isinstance(table, dict):
         raise FDLScriptError("'FDL' must be a table of named fields", path)
     for key in list(table):
         if key in _ALIASES:
             table[_ALIASES[key]] = table.pop(key)
         elif key not in _FIELDS:
-            hint = difflib.get_close_matches(str(key), _FIELDS, n=1)
-            raise FDLScriptError(f"unknown FDL field {key!r}" + (f" (did you mean {hint[0]!r}?)" if hint else ""),
-                                 path)
+            hint = difflib.get_close_matches(str(key)[:100], _FIELDS, n=1)
+            raise FDLScriptError(f"unknown FDL field {checks.describe(key)}"
+                                 + (f" (did you mean {hint[0]!r}?)" if hint else ""), path)
 
     db_paths = _file_list(table, "expressionDatabase", base, path)
     tables = discovered_tables(path) + _file_list(table, "tables", base, path)
@@ -190,49 +194,36 @@ def load_scene(path: str | os.PathLike, expression_names: set[str] | None = None
     raw, where = _storyboard(_file_field(table, "headScript", base, path), main, path, "head")
     gestures = parse_head(raw, where) if raw is not None else []
 
-    blending = table.get("blending", "coarticulation")
-    if blending not in BLENDINGS:
-        raise FDLScriptError(f"FDL.blending must be one of {', '.join(BLENDINGS)}, got {blending!r}", path)
-    head = table.get("head", "default")
-    if head not in HEAD_MODES:
-        raise FDLScriptError(f"FDL.head must be one of {', '.join(HEAD_MODES)}, got {head!r}", path)
-    fps = _number_field(table, "fps", path, 25.0)
-    if not 1.0 <= fps <= 240.0:
-        raise FDLScriptError(f"FDL.fps must be between 1 and 240, got {fps}", path)
-    output = _string_field(table, "output", path) or path.stem
-    output_path = (base / output).resolve()
-    if output_path.suffix.lower() != ".fap":
-        output_path = output_path.with_name(output_path.name + ".fap")
-    return Scene(path=path, output=output_path, fps=fps, seed=_number_field(table, "seed", path, 0, int),
+    blending = _choice(table, "blending", BLENDINGS, path)
+    head = _choice(table, "head", HEAD_MODES, path)
+    fps = _number_field(table, "fps", path, 25.0, 1.0, 240.0)
+    seed = _number_field(table, "seed", path, 0, 0, MAX_SEED, int)
+    output = output_path(_string_field(table, "output", path), base, path)
+    return Scene(path=path, output=output, fps=fps, seed=seed,
                  speech=Speech(sound, text) if sound else None, expressions=expressions, eyes=eyes,
                  visemes=visemes, blending=blending, head=head, databases=db_paths, gestures=gestures,
                  look=_look(table, path), tables=tables)
 
 
 def _file_list(table: dict, name: str, base: Path, path: Path) -> list[Path]:
-    """A field naming one file or a list of files, each of which must exist."""
+    """A field naming one file or a list of files, each a readable regular file."""
     names = table.get(name) or []
     if isinstance(names, str):
         names = [names]
     if not isinstance(names, list):
-        raise FDLScriptError(f"FDL.{name} must be a file name or a list of file names", path)
-    found = []
-    for i, item in enumerate(names, 1):
-        if not isinstance(item, str):
-            raise FDLScriptError(f"FDL.{name} entry {i} must be a file name", path)
-        target = (base / item).resolve()
-        if not target.is_file():
-            raise FDLScriptError(f"FDL.{name}: file not found: {item}", path)
-        found.append(target)
-    return found
+        raise FDLScriptError(f"FDL.{name} must be a file name or a list of file names, got "
+                             f"{checks.describe(names)}", path)
+    return [checks.input_file(checks.text(item, f"FDL.{name} entry {i} (a file name)", path, error=FDLScriptError),
+                              f"FDL.{name}", base, path, error=FDLScriptError)
+            for i, item in enumerate(names, 1)]
 
 
 def _look(table: dict, path: Path) -> Look:
     """The look controls the FDL table sets, each a number in its range."""
     changes = {}
-    for name, (attr, _lo, _hi) in LOOK_FIELDS.items():
+    for name, (attr, lo, hi) in LOOK_FIELDS.items():
         if name in table:
-            changes[attr] = _number_field(table, name, path, None)
+            changes[attr] = _number_field(table, name, path, None, lo, hi)
     try:
         return Look().with_(**changes)
     except FDLInputError as exc:

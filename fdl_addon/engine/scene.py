@@ -11,12 +11,15 @@ controls (:class:`.look.Look`) come from the scene and may be overridden per ren
 
 from __future__ import annotations
 
+import math
 import os
 
 from . import seeds
+from .errors import FDLScriptError
 from .expressions import ExpressionModule
 from .faps import MOUTH, columns
 from .fdl import Scene, load_scene
+from .limits import check_length
 from .look import Look, expression_database, shaped, viseme_table
 from .stream import FapStream
 from .sync import synchronise
@@ -87,6 +90,9 @@ def render_scene(scene: Scene, fps: float | None = None, seed: int | None = None
     rate = scene.fps
     active = scene_modules(scene)
     n_frames = max([m.n_frames(rate) for m in active.values()] or [0])
+    check_length(n_frames, rate, "the scene", scene.path, FDLScriptError)
+    if fps is not None:
+        check_length(math.ceil(n_frames * fps / rate), fps, f"the scene at {fps:g} fps", scene.path, FDLScriptError)
     tracks = {k: m.render(n_frames, rate, seeds.module_seed(seed, k)) for k, m in active.items()}
     sigma = look.smoothing * rate
     tracks[seeds.MOUTH] = shaped(tracks.get(seeds.MOUTH), look.viseme_gain, sigma, columns(MOUTH))

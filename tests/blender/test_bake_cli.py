@@ -17,6 +17,12 @@ def run(*args):
                           capture_output=True, text=True, timeout=180)
 
 
+def _dead_pid() -> int:
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()
+    return proc.pid
+
+
 def baked_blend(path):
     """(scene fps, frame range, the bake's frame range) of a saved bake of the long head."""
     bpy.ops.wm.open_mainfile(filepath=str(path), load_ui=False)
@@ -29,10 +35,12 @@ def baked_blend(path):
 
 def test_bake_a_fap_file_onto_a_rig_and_save(tmp_path):
     out = tmp_path / "joy.blend"
+    killed = tmp_path / f".joy.blend.{_dead_pid()}.x7y8z9w0.tmp.blend@"      # what a killed bake leaves
+    killed.write_bytes(b"BLENDER-v")
     done = run(JOY, "--rig", RIG_FILES["long"], "--out", out)
     assert done.returncode == 0, done.stderr
     assert "baked" in done.stdout and out.exists()
-    assert not list(tmp_path.glob(".*partial*"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["joy.blend"]
     # the rig's 24 fps shot of frames 1-250 stays; the 108 frames at 25 fps (4.32 s) play in 104
     assert baked_blend(out) == (24, (1, 250), (1, 104))
 
