@@ -245,7 +245,7 @@ def test_invalid_head_edits_write_nothing(tmp_path):
     main = tmp_path / "m.fdl"
     main.write_text('head = { {"nod", 5, 20} }\n')
     before = main.read_bytes()
-    with pytest.raises(FDLScriptError, match=r"head entry 1: degrees must be 0..60"):
+    with pytest.raises(FDLScriptError, match=r"head entry 1: degrees must be between 0 and 60"):
         save_storyboards(main, head=[HeadEntry("nod", 5, degrees=75.0)])
     with pytest.raises(FDLScriptError, match=r"head entry 2: incomplete"):
         save_storyboards(main, head=[HeadEntry("still", 4), HeadEntry("tilt", 5, degrees=3.0)])

@@ -147,10 +147,10 @@ def test_head_script_file_and_inline_table_load_the_same(write_file, tmp_path):
 @pytest.mark.parametrize("table, words", [
     ('{ {"bow", 10, 50} }', "unknown head gesture 'bow'"),
     ('{ {"tilt", "up", 8, 50} }', "tilt direction must be one of left, right"),
-    ('{ {"nod", 90, 50} }', "degrees must be 0..60"),
+    ('{ {"nod", 90, 50} }', "degrees must be between 0 and 60"),
     ('{ {"nod", 10} }', "nod takes 2 arguments"),
     ('{ {"shake", 10, 0} }', "duration must be positive"),
-    ('{ {"nod", 0/0, 20} }', "degrees must be 0..60"),
+    ('{ {"nod", 0/0, 20} }', "degrees must be a finite number"),
     ('{ {"turn", "center", 10, 20} }', "turn direction must be one of"),
 ])
 def test_bad_head_entries_name_the_file_and_entry(write_file, tmp_path, table, words):
