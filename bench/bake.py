@@ -22,7 +22,6 @@ import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
 from fdl_addon.blender import bake, calibrate, rigmap  # noqa: E402
-from fdl_addon.blender.calibrate import ChainPlan  # noqa: E402
 from fdl_addon.engine import faps  # noqa: E402
 from fdl_addon.engine.stream import FapStream  # noqa: E402
 
@@ -35,12 +34,12 @@ def open_rig(path: Path):
 def busy_stream(mesh, armature, n: int, fps: float = 25.0) -> FapStream:
     """Every mapped FAP moving smoothly within the rig's range for ``n`` frames."""
     fmap = rigmap.load_map(mesh)
-    cal = calibrate.calibrate(mesh, armature, fmap)
+    plan = calibrate.calibrate(mesh, armature, fmap)
     rng = np.random.default_rng(2024)
     t = np.arange(n) / fps
     values = np.zeros((n, faps.NUM_FAPS))
-    for number, plans in cal.plans.items():
-        chains = [p for p in plans if isinstance(p, ChainPlan)]
+    for number in sorted(plan.faps):
+        chains = [c for c in plan.chains if c.fap == number]
         if chains:
             reach = min(p.at[-1] for p in chains)
             one_way = all(p.side == "pos" for p in chains)
@@ -57,8 +56,7 @@ def naive_bake(stream: FapStream, mesh, armature, frames: int) -> tuple[float, i
     Channel values come from the same planner, so both ways write the same curves."""
     fmap = rigmap.load_map(mesh)
     used = bake.used_faps(stream) & set(fmap.targets)
-    cal = calibrate.calibrate(mesh, armature, fmap, used)
-    channels = bake.plan_channels(cal, stream[:frames], used)
+    channels = calibrate.calibrate(mesh, armature, fmap, used).forward(stream[:frames].values, used)
     blocks = mesh.data.shape_keys.key_blocks
     bones = armature.pose.bones
     inserted = 0

@@ -1,6 +1,7 @@
 """The baker: a FAP stream -> keyframes on a rig's shape keys (the Key datablock) and bones.
 
-Values are turned into shape-key weights and bone rotations with numpy (:func:`plan_channels`), then
+Values are turned into shape-key weights and bone rotations by the head's retargeting plan
+(:meth:`fdl_addon.retarget.plan.Plan.forward`, measured by :mod:`.calibrate`), then
 written one F-curve at a time with ``keyframe_points.add`` + ``foreach_set`` through
 :mod:`.action_api`. Everything that can fail (map, feature points, FAPU, missing keys or bones) is
 checked before the first write, so bad input leaves the scene as it was.
@@ -12,33 +13,20 @@ again replaces only the curves written before. Scene frame rate and frame range 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import bpy
 import numpy as np
 
 from ..engine import faps
 from ..engine.stream import FapStream
-from . import action_api, calibrate, quat, rigmap
-from .calibrate import BonePlan, Calibration, ChainPlan
+from . import action_api, calibrate, rigmap
 from .rigmap import RigError
 
 #: Inner-lip FAP -> outer-lip partner (Xface's rule: a FAP set on only one contour drives both).
 LIP_PAIRS = {4: 51, 5: 52, 6: 53, 7: 54, 8: 55, 9: 56, 10: 57, 11: 58, 12: 59, 13: 60}
 #: Custom property on the mesh naming the action its last bake wrote.
 ACTION_PROP = "fdl_action"
-#: Values further than this (FAP units) beyond a target's range count as clamped.
-CLAMP_TOLERANCE = 0.5
-
-
-@dataclass
-class Channels:
-    """Per-frame values for every channel the baker writes."""
-
-    keys: dict[str, np.ndarray] = field(default_factory=dict)        # shape key -> weights
-    rotations: dict[str, np.ndarray] = field(default_factory=dict)   # bone -> (n, 4) quaternions
-    locations: dict[str, np.ndarray] = field(default_factory=dict)   # bone -> (n, 3)
-    clamped: dict[int, tuple[int, float, float]] = field(default_factory=dict)  # FAP -> (frames, lo, hi)
 
 
 @dataclass
@@ -91,96 +79,6 @@ def pair_lips(stream: FapStream) -> FapStream:
     return out
 
 
-def chain_weights(values: np.ndarray, plan: ChainPlan) -> tuple[np.ndarray, np.ndarray, float, float]:
-    """Key weights (n, m) for one chain, a mask of clamped frames and the chain's FAP range."""
-    v = np.asarray(values, float)
-    if plan.side == "pos":
-        a, sign = np.maximum(v, 0.0), 1.0
-    elif plan.side == "neg":
-        a, sign = np.maximum(-v, 0.0), 1.0
-    else:
-        a, sign = np.abs(v), np.sign(v)
-    at = plan.at
-    m = len(at)
-    knots = np.concatenate([[0.0], at])
-    seg = np.clip(np.searchsorted(knots, a, side="right") - 1, 0, m - 1)
-    t = np.clip((a - knots[seg]) / (knots[seg + 1] - knots[seg]), 0.0, 1.0)
-    w = np.zeros((len(v), m))
-    rows = np.arange(len(v))
-    w[rows, seg] = t
-    has_prev = seg > 0
-    w[rows[has_prev], seg[has_prev] - 1] = 1.0 - t[has_prev]
-    over = a > at[-1]
-    w[over, :] = 0.0
-    w[over, m - 1] = a[over] / at[-1]
-    w = w * (sign[:, None] if np.ndim(sign) else sign)
-    lo = plan.slider_min if plan.side == "both" else 0.0
-    hi = plan.slider_max
-    last = w[:, m - 1]
-    tol = CLAMP_TOLERANCE / at[-1]
-    clamped = (last > hi + tol) | (last < lo - tol)
-    w[:, m - 1] = np.clip(last, lo, hi)
-    if plan.side == "neg":
-        fap_range = (-hi * at[-1], 0.0)
-    elif plan.side == "pos":
-        fap_range = (0.0, hi * at[-1])
-    else:
-        fap_range = (lo * at[-1], hi * at[-1])
-    return w, clamped, fap_range[0], fap_range[1]
-
-
-def plan_channels(cal: Calibration, stream: FapStream, faps_to_bake) -> Channels:
-    """Turn FAP values into channel values (pure numpy; nothing in Blender changes)."""
-    n = stream.n_frames
-    ch = Channels()
-    ranges: dict[int, list] = {}
-    bone_terms: dict[str, list[BonePlan]] = {}
-    for number in sorted(faps_to_bake):
-        values = stream.column(number)
-        for plan in cal.plans.get(number, []):
-            if isinstance(plan, ChainPlan):
-                w, clamped, lo, hi = chain_weights(values, plan)
-                for j, name in enumerate(plan.names):
-                    ch.keys[name] = ch.keys.get(name, 0.0) + w[:, j]
-                r = ranges.setdefault(number, [np.zeros(n, bool), 0.0, 0.0])
-                r[0] |= clamped
-                r[1], r[2] = min(r[1], lo), max(r[2], hi)
-            else:
-                bone_terms.setdefault(plan.bone, []).append(plan)
-        sides = {p.side for p in cal.plans.get(number, []) if isinstance(p, ChainPlan)}
-        if sides:                      # a sign no key carries (e.g. negative values of a one-way FAP)
-            r = ranges[number]
-            if not sides & {"pos", "both"}:
-                r[0] |= values > CLAMP_TOLERANCE
-            if not sides & {"neg", "both"}:
-                r[0] |= values < -CLAMP_TOLERANCE
-    for bone, plans in bone_terms.items():
-        angles: dict[str, np.ndarray] = {}
-        loc = None
-        for plan in plans:
-            values = stream.column(plan.fap)
-            if plan.mode == "location":
-                shift = (plan.to_bone @ plan.axis_face)[None, :] * (values * plan.unit)[:, None]
-                loc = shift if loc is None else loc + shift
-                continue
-            axis = next(k for k, v in calibrate.AXES.items() if np.allclose(v, plan.axis_face))
-            if plan.jaw is None:
-                angle = values * plan.unit
-            else:
-                angle, beyond = calibrate.angle_for(values * plan.unit, plan.jaw)
-                if beyond.any():
-                    lo, hi = calibrate.reach(plan.jaw)
-                    ranges[plan.fap] = [beyond, lo / plan.unit, hi / plan.unit]
-            angles[axis] = angles.get(axis, 0.0) + angle
-        to_bone = next(p.to_bone for p in plans if p.mode == "rotation") if angles else None
-        if angles:
-            ch.rotations[bone] = quat.compose(angles, to_bone, n)
-        if loc is not None:
-            ch.locations[bone] = loc
-    ch.clamped = {k: (int(m.sum()), lo, hi) for k, (m, lo, hi) in ranges.items() if m.any()}
-    return ch
-
-
 def action_name_for(mesh) -> str:
     return f"FDL {mesh.name}"
 
@@ -207,9 +105,9 @@ def bake(stream: FapStream, mesh, armature=None, *, scene=None, start_frame: int
     if lips_pairing:
         stream = pair_lips(stream)
     used = used_faps(stream)
-    mapped = used & set(fmap.targets)
-    cal = calibrate.calibrate(mesh, armature, fmap, mapped)     # raises before anything changes
-    channels = plan_channels(cal, stream, mapped)
+    plan = calibrate.calibrate(mesh, armature, fmap, used)     # raises before anything changes
+    mapped = used & plan.faps
+    channels = plan.forward(stream.values, mapped)
     frames = start_frame + np.arange(stream.n_frames, dtype=np.float64)
 
     previous = baked_action(mesh)
@@ -220,7 +118,7 @@ def bake(stream: FapStream, mesh, armature=None, *, scene=None, start_frame: int
     key = mesh.data.shape_keys
     if key is not None:
         slot, count = _write_curves(action, key, frames, (
-            (f'key_blocks["{bpy.utils.escape_identifier(name)}"].value', 0, values, "FAP shape keys")
+            (plan.key_path(name), 0, values, "FAP shape keys")
             for name, values in channels.keys.items()))
         curves += count
         for name in fmap.key_names() - set(channels.keys):
@@ -231,7 +129,7 @@ def bake(stream: FapStream, mesh, armature=None, *, scene=None, start_frame: int
         for bone in channels.rotations:
             armature.pose.bones[bone].rotation_mode = "QUATERNION"
         slot, count = _write_curves(action, armature, frames, (
-            (f'pose.bones["{bpy.utils.escape_identifier(bone)}"].{prop}', i, values[:, i], bone)
+            (plan.bone_path(bone, prop), i, values[:, i], bone)
             for prop, table in (("rotation_quaternion", channels.rotations), ("location", channels.locations))
             for bone, values in table.items() for i in range(values.shape[1])))
         curves += count

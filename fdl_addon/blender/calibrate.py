@@ -1,63 +1,26 @@
-"""Automatic calibration: how much FAP each shape key and bone carries on this particular head.
+"""Automatic calibration: measure a head in Blender and return its :class:`~fdl_addon.retarget.plan.Plan`.
 
 For a shape key carrying FAP k, the displacement of k's feature point along k's direction (on the
 neutral mesh, in face coordinates) divided by the rig's FAPU gives the FAP value at which the key is
 fully on. Bones need no measuring for angles (AU are radians x 1e-5); a bone carrying a distance FAP
 (the jaw for open_jaw) is solved exactly: rotating about its head moves the feature point by
 ``w (A sin t + B (cos t - 1))`` along the FAP's direction, so the angle for any FAP value follows in
-closed form. Everything here only reads the scene; :func:`calibrate` raises a RigError naming what
+closed form (:mod:`fdl_addon.retarget.jaw`). Keys of other conventions (ARKit, visemes, ...) are
+measured on every feature point and solved together (:mod:`fdl_addon.retarget.keyset`); data paths
+come from ``path_from_id``. Everything here only reads the scene; :func:`calibrate` raises a RigError naming what
 is missing before anything is written.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from ..engine import faps
+from ..retarget import jaw, keyset
+from ..retarget.plan import AXES, BoneDrive, KeyChain, Plan
 from . import rigmap
-from .rigmap import BoneTarget, KeyChain, RigError
-
-AXES = {"x": np.array([1.0, 0.0, 0.0]), "y": np.array([0.0, 1.0, 0.0]), "z": np.array([0.0, 0.0, 1.0])}
-
-
-@dataclass
-class ChainPlan:
-    fap: int
-    side: str
-    names: list[str]
-    at: np.ndarray                # FAP magnitude at which each key is fully on (ascending)
-    slider_min: float
-    slider_max: float
-
-
-@dataclass
-class BonePlan:
-    fap: int
-    bone: str
-    mode: str
-    axis_face: np.ndarray         # rotation axis or displacement direction, face coordinates
-    unit: float                   # radians per AU, or model units per FAP unit
-    to_bone: np.ndarray           # 3x3: face-space vectors -> the bone's rest (local) space
-    jaw: tuple | None = None      # (A, B, weight) for a distance FAP carried by a rotation
-
-
-@dataclass
-class Calibration:
-    mesh: object
-    armature: object
-    fapu: dict[str, float]
-    points: dict[str, np.ndarray]
-    plans: dict[int, list] = field(default_factory=dict)      # FAP -> [ChainPlan | BonePlan]
-    deform: dict = field(default_factory=dict)                # deforming bone -> its vertex group
-
-    def key_names(self) -> list[str]:
-        return sorted({n for ps in self.plans.values() for p in ps if isinstance(p, ChainPlan)
-                       for n in p.names})
-
-    def bones(self) -> list[str]:
-        return sorted({p.bone for ps in self.plans.values() for p in ps if isinstance(p, BonePlan)})
+from .rigmap import BoneTarget, RigError
+from .rigmap import KeyChain as MapChain
 
 
 def _direction(fap: faps.Fap) -> np.ndarray | None:
@@ -141,33 +104,53 @@ def vertex_groups(mesh, armature):
     return fp, {k: v for k, v in members.items() if k in deform_names}
 
 
-def jaw_terms(point, pivot, axis, direction, weight):
-    """Coefficients (A, B, weight) of the feature point's displacement along ``direction`` when
-    rotating by t about ``axis`` through ``pivot``: ``weight * (A sin t + B (cos t - 1))``."""
-    v = np.asarray(point) - np.asarray(pivot)
-    a = float(direction @ np.cross(axis, v))
-    b = float(direction @ (v - (axis @ v) * axis))
-    return a, b, weight
-
-
-def calibrate(mesh, armature, fmap: rigmap.FapMap, used: set[int] | None = None) -> Calibration:
-    """Resolve and measure the targets of the FAPs in ``used`` (all mapped FAPs when ``None``).
+def calibrate(mesh, armature, fmap: rigmap.FapMap, used: set[int] | None = None) -> Plan:
+    """The head's retargeting plan for the FAPs in ``used`` (all mapped FAPs when ``None``; keys of
+    other conventions are always measured, as they are solved together).
 
     Raises a RigError listing every missing feature point, shape key or bone in one message.
     """
     groups, deform = vertex_groups(mesh, armature)
     points = rigmap.average_points(rigmap.local_to_face(rigmap.basis_coords(mesh)), groups)
-    fapu = rigmap.compute_fapu(points, mesh.name)
-    cal = Calibration(mesh, armature, fapu, points)
-    cal.deform = deform
-    wanted = sorted(fmap.targets if used is None else set(fmap.targets) & set(used))
     key_blocks = mesh.data.shape_keys.key_blocks if mesh.data.shape_keys else {}
+    solved = {n: (c, canon) for c, keys in fmap.keysets.items() for canon, n in keys.items() if n in key_blocks}
+    if fmap.targets or not solved or all(p in points for pair in rigmap.FAPU_POINTS.values() for p in pair):
+        fapu = rigmap.compute_fapu(points, mesh.name)
+    else:
+        fapu = None                     # keys of a known convention and no feature points: the table alone
+    wanted = sorted(fmap.targets if used is None else set(fmap.targets) & set(used))
+    _check(mesh, armature, fmap, wanted, groups, key_blocks)
+
+    chains, bones = [], []
+    frames_cache = {}
+    for number in wanted:
+        fap = faps.fap(number)
+        for target in fmap.targets[number]:
+            if isinstance(target, MapChain):
+                chains.append(_chain(mesh, fap, target, groups, fapu, key_blocks))
+            else:
+                bones.append(_bone_drive(mesh, armature, fap, target, groups, points, fapu, deform,
+                                         frames_cache))
+    carried = set(fmap.targets)
+    motion = {n: _key_motion(key_blocks[n], groups) for n in solved} if fapu is not None else {}
+    upper = {n: float(key_blocks[n].slider_max) for n in solved}
+    keys = keyset.build(solved, motion, points, fapu, exclude=carried, upper=upper) if solved else None
+    if fapu is not None:
+        fmap.fapu = {k: round(v, 6) for k, v in fapu.items()}
+    key_paths = {n: key_blocks[n].path_from_id("value") for c in chains for n in c.names}
+    if keys is not None:
+        key_paths.update({n: key_blocks[n].path_from_id("value") for n in keys.keys})
+    bone_paths = {b.bone: armature.pose.bones[b.bone].path_from_id() for b in bones}
+    return Plan(mesh.name, fapu or {}, tuple(chains), tuple(bones), keys, key_paths, bone_paths)
+
+
+def _check(mesh, armature, fmap, wanted, groups, key_blocks) -> None:
     bones = armature.data.bones if armature is not None else {}
     missing_keys, missing_bones, missing_points = {}, {}, {}
     for number in wanted:
         fap = faps.fap(number)
         for target in fmap.targets[number]:
-            if isinstance(target, KeyChain):
+            if isinstance(target, MapChain):
                 absent = [n for n in target.names if n not in key_blocks]
                 if absent:
                     missing_keys.setdefault(number, []).extend(absent)
@@ -194,81 +177,54 @@ def calibrate(mesh, armature, fmap: rigmap.FapMap, used: set[int] | None = None)
     if problems:
         raise RigError(f"rig {mesh.name!r} is missing " + "; ".join(problems))
 
-    frames_cache = {}
-    for number in wanted:
-        fap = faps.fap(number)
-        plans = []
-        for target in fmap.targets[number]:
-            if isinstance(target, KeyChain):
-                group = groups.get(fap.feature_point)
-                at = []
-                for name, stored in target.keys:
-                    kb = key_blocks[name]
-                    at.append(measure_key(kb, fap, target.side, group, fapu, mesh.name) if group
-                              else float(stored or 0.0))
-                at = np.array(at)
-                if np.any(np.diff(at) <= 0) or not at[0] > 0:
-                    grown = ", ".join(f"{n}={a:.0f}" for n, a in zip(target.names, at, strict=True))
-                    raise RigError(f"rig {mesh.name!r}: the in-between keys of FAP {number} ({fap.name}) "
-                                   f"do not grow: {grown}")
-                last = key_blocks[target.names[-1]]
-                plans.append(ChainPlan(number, target.side, list(target.names), at,
-                                       float(last.slider_min), float(last.slider_max)))
-                for item, value in zip(target.keys, at, strict=True):
-                    item[1] = round(float(value), 3)
-            else:
-                plans.append(_bone_plan(cal, fap, target, groups, frames_cache))
-        cal.plans[number] = plans
-    fmap.fapu = {k: round(v, 6) for k, v in fapu.items()}
-    return cal
+
+def _chain(mesh, fap, target: MapChain, groups, fapu, key_blocks) -> KeyChain:
+    group = groups.get(fap.feature_point)
+    at = np.array([measure_key(key_blocks[name], fap, target.side, group, fapu, mesh.name) if group
+                   else float(stored or 0.0) for name, stored in target.keys])
+    if np.any(np.diff(at) <= 0) or not at[0] > 0:
+        grown = ", ".join(f"{n}={a:.0f}" for n, a in zip(target.names, at, strict=True))
+        raise RigError(f"rig {mesh.name!r}: the in-between keys of FAP {fap.number} ({fap.name}) "
+                       f"do not grow: {grown}")
+    for item, value in zip(target.keys, at, strict=True):
+        item[1] = round(float(value), 3)
+    last = key_blocks[target.names[-1]]
+    return KeyChain(fap.number, target.side, tuple(target.names), tuple(float(a) for a in at),
+                    float(last.slider_min), float(last.slider_max))
 
 
-def _bone_plan(cal: Calibration, fap: faps.Fap, target: BoneTarget, groups, cache) -> BonePlan:
+def _key_motion(kb, groups) -> dict[str, np.ndarray]:
+    """Each feature point's displacement (face coordinates) with the key fully on."""
+    delta = rigmap.local_to_face(key_coords(kb) - key_coords(kb.relative_key))
+    return rigmap.average_points(delta, groups)
+
+
+def _bone_drive(mesh, armature, fap: faps.Fap, target: BoneTarget, groups, points, fapu, deform,
+                cache) -> BoneDrive:
     if target.bone not in cache:
-        cache[target.bone] = _bone_frames(cal.mesh, cal.armature, target.bone)
+        cache[target.bone] = _bone_frames(mesh, armature, target.bone)
     to_rot, to_loc, head = cache[target.bone]
     if target.mode == "location":
         direction = _direction(fap)
         if direction is None or fap.unit == "AU":
             raise RigError(f"FAP {fap.number} ({fap.name}) cannot drive the location of bone {target.bone!r}")
-        return BonePlan(fap.number, target.bone, "location", direction, rigmap.fapu_of(fap, cal.fapu), to_loc)
+        return BoneDrive(fap.number, target.bone, "location", "", tuple(direction), rigmap.fapu_of(fap, fapu),
+                         _rows(to_loc))
     if target.axis not in AXES:
         raise RigError(f"FAP {fap.number}: bone {target.bone!r} needs a rotation axis 'x', 'y' or 'z', "
                        f"got {target.axis!r}")
-    axis = AXES[target.axis]
+    axis = np.array(AXES[target.axis])
     if fap.unit == "AU":
-        return BonePlan(fap.number, target.bone, "rotation", axis, faps.AU_RADIANS, to_rot)
+        return BoneDrive(fap.number, target.bone, "rotation", target.axis, (), faps.AU_RADIANS, _rows(to_rot))
     direction = _direction(fap)
-    group = groups[fap.feature_point]
-    point = cal.points[fap.feature_point]
-    weight = _bone_weight(cal.deform, target.bone, group)
-    terms = jaw_terms(point, head, axis, direction, weight)
+    weight = _bone_weight(deform, target.bone, groups[fap.feature_point])
+    terms = jaw.terms(points[fap.feature_point], head, axis, direction, weight)
     if abs(terms[0]) * weight < 1e-9:
-        raise RigError(f"rig {cal.mesh.name!r}: rotating bone {target.bone!r} does not move "
+        raise RigError(f"rig {mesh.name!r}: rotating bone {target.bone!r} does not move "
                        f"{rigmap.FP_PREFIX}{fap.feature_point} {fap.direction} (FAP {fap.number} {fap.name})")
-    return BonePlan(fap.number, target.bone, "rotation", axis, rigmap.fapu_of(fap, cal.fapu), to_rot, terms)
+    return BoneDrive(fap.number, target.bone, "rotation", target.axis, tuple(direction),
+                     rigmap.fapu_of(fap, fapu), _rows(to_rot), terms)
 
 
-def angle_for(displacement: np.ndarray, terms) -> tuple[np.ndarray, np.ndarray]:
-    """Rotation angles giving ``displacement`` (model units) of the feature point, and a mask of
-    the values beyond what the rotation can reach (those are clamped)."""
-    a, b, w = terms
-    sign = 1.0 if a >= 0 else -1.0          # solve on the branch through angle 0
-    a = abs(a)
-    r = np.hypot(a, b)
-    phi = np.arctan2(b, a)
-    s = (np.asarray(displacement) / w + b) / r
-    beyond = np.abs(s) > 1.0
-    return sign * (np.arcsin(np.clip(s, -1.0, 1.0)) - phi), beyond
-
-
-def displacement_for(angle: np.ndarray, terms) -> np.ndarray:
-    a, b, w = terms
-    return w * (a * np.sin(angle) + b * (np.cos(angle) - 1.0))
-
-
-def reach(terms) -> tuple[float, float]:
-    """The smallest and largest displacement the rotation can give the feature point."""
-    a, b, w = terms
-    r = np.hypot(a, b)
-    return w * (-r - b), w * (r - b)
+def _rows(m) -> tuple:
+    return tuple(tuple(float(x) for x in row) for row in np.asarray(m))

@@ -1,15 +1,14 @@
 """Playing FAP frames on a rig live, for "Following Faces".
 
 :class:`LiveRig` applies one FAP frame to a rig: it calibrates the rig once (:mod:`.calibrate`) and
-then turns each frame's values into shape-key weights and bone rotations with the baker's own rules,
-so what plays live is what a bake of the same frames shows. :class:`FaceFollower` joins it to the
+then turns each frame's values into shape-key weights and bone rotations with the same
+:meth:`~fdl_addon.retarget.plan.Plan.forward` as the bake, so what plays live is what a bake of the
+same frames shows. :class:`FaceFollower` joins it to the
 engine's :class:`~fdl_addon.engine.interactive.session.FollowFaces` session (tracker worker threads
 in the engine; Blender data is only touched on the main thread, in :meth:`FaceFollower.step`).
 """
 
 from __future__ import annotations
-
-import bisect
 
 import bpy
 import numpy as np
@@ -17,44 +16,12 @@ from mathutils import Quaternion, Vector
 
 from ..engine.faps import EYEBALLS, EYELIDS, HEAD
 from ..engine.stream import FapStream
-from . import bake, calibrate, quat, rigmap
-from .calibrate import ChainPlan
+from . import bake, calibrate, rigmap
 from .rigmap import RigError
 
 #: FAPs the eyes carry (lids follow the eyeballs' pitch, and blink) and those of a following head.
 EYE_FAPS = EYELIDS + EYEBALLS
 HEAD_FAPS = HEAD
-
-
-def _axis_name(axis_face: np.ndarray) -> str:
-    return next(k for k, v in calibrate.AXES.items() if np.allclose(v, axis_face))
-
-
-def chain_weights(value: float, plan: ChainPlan) -> list[float]:
-    """The weights of one chain's keys for one FAP value: :func:`.bake.chain_weights` for a single
-    frame, in plain floats (a tick cannot afford a dozen numpy calls per chain)."""
-    if plan.side == "pos":
-        a, sign = max(value, 0.0), 1.0
-    elif plan.side == "neg":
-        a, sign = max(-value, 0.0), 1.0
-    else:
-        a, sign = abs(value), (value > 0) - (value < 0)
-    at = plan.at.tolist()
-    m = len(at)
-    w = [0.0] * m
-    if a > at[-1]:
-        w[-1] = a / at[-1]
-    else:
-        knots = [0.0, *at]
-        seg = min(max(bisect.bisect_right(knots, a) - 1, 0), m - 1)
-        t = min(max((a - knots[seg]) / (knots[seg + 1] - knots[seg]), 0.0), 1.0)
-        w[seg] = t
-        if seg > 0:
-            w[seg - 1] = 1.0 - t
-    w = [x * sign for x in w]
-    lo = plan.slider_min if plan.side == "both" else 0.0
-    w[-1] = min(max(w[-1], lo), plan.slider_max)
-    return w
 
 
 class LiveRig:
@@ -66,30 +33,12 @@ class LiveRig:
 
     def __init__(self, mesh, armature, wanted):
         fmap = rigmap.load_map(mesh)
-        self.faps = sorted(set(wanted) & set(fmap.targets))
         self.mesh_name = mesh.name
         self.armature_name = armature.name if armature is not None else ""
-        cal = calibrate.calibrate(mesh, armature, fmap, set(self.faps))
-        self.chains: list[tuple[int, ChainPlan]] = []
-        # bone -> {axis name: (rotation axis in the bone's rest space, [(column, plan)])}
-        self.rotations: dict[str, dict[str, tuple[Vector, list]]] = {}
-        self.locations: dict[str, list[tuple[int, Vector]]] = {}    # bone -> [(column, offset per unit)]
-        eye = np.eye(3)
-        for number in self.faps:
-            for plan in cal.plans[number]:
-                if isinstance(plan, ChainPlan):
-                    self.chains.append((number - 1, plan))
-                elif plan.mode == "location":
-                    step = Vector((plan.to_bone @ plan.axis_face * plan.unit).tolist())
-                    self.locations.setdefault(plan.bone, []).append((number - 1, step))
-                else:
-                    axis = _axis_name(plan.axis_face)
-                    column = {"x": 0, "y": 1, "z": 2}[axis]
-                    per_axis = self.rotations.setdefault(plan.bone, {})
-                    vec = Vector((plan.to_bone @ eye[column]).tolist())
-                    per_axis.setdefault(axis, (vec, []))[1].append((number - 1, plan))
-        self.key_names = sorted({n for _, p in self.chains for n in p.names})
-        self.bones = sorted(set(self.rotations) | set(self.locations))
+        self.plan = calibrate.calibrate(mesh, armature, fmap, set(wanted))
+        self.faps = sorted(set(wanted) & self.plan.faps)
+        self.key_names = self.plan.key_names()
+        self.bones = self.plan.bone_names()
         self._saved = self._snapshot(mesh, armature)
 
     # -- the rig, resolved by name ---------------------------------------------------------------
@@ -112,33 +61,11 @@ class LiveRig:
     # -- one frame ---------------------------------------------------------------------------------
     def channels(self, values):
         """Shape-key weights, bone quaternions (w, x, y, z) and bone locations for one frame of 68
-        FAP values, by the baker's rules (yaw, then pitch, then roll; see :mod:`.quat`)."""
-        v = np.asarray(values, float).tolist()
-        keys: dict[str, float] = {}
-        for col, plan in self.chains:
-            for name, w in zip(plan.names, chain_weights(v[col], plan), strict=True):
-                keys[name] = keys.get(name, 0.0) + w
-        rotations = {}
-        for bone, per_axis in self.rotations.items():
-            q = Quaternion()
-            for axis in quat.ORDER:
-                if axis not in per_axis:
-                    continue
-                vec, terms = per_axis[axis]
-                angle = 0.0
-                for col, plan in terms:
-                    if plan.jaw is None:
-                        angle += v[col] * plan.unit
-                    else:
-                        angle += float(calibrate.angle_for(np.array([v[col] * plan.unit]), plan.jaw)[0][0])
-                q = q @ Quaternion(vec, angle)
-            rotations[bone] = q
-        locations = {}
-        for bone, terms in self.locations.items():
-            loc = Vector((0.0, 0.0, 0.0))
-            for col, step in terms:
-                loc += step * v[col]
-            locations[bone] = loc
+        FAP values, by the plan's rules (the bake's own)."""
+        ch = self.plan.forward(values, self.faps)
+        keys = {name: float(w[0]) for name, w in ch.keys.items()}
+        rotations = {bone: Quaternion(q[0].tolist()) for bone, q in ch.rotations.items()}
+        locations = {bone: Vector(loc[0].tolist()) for bone, loc in ch.locations.items()}
         return keys, rotations, locations
 
     def apply(self, values) -> None:

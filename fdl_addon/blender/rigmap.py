@@ -11,6 +11,8 @@ Conventions (the whole Blender layer follows them):
 * **Shape keys** carrying FAP ``n`` are named ``FAP_<n>[_<fap name>][_pos|_neg][_ib<k>]``: no side
   means the key carries both signs (negative values drive it below zero), ``_pos``/``_neg`` keys
   carry one sign, and ``_ib<k>`` keys are in-betweens on the way to the key without a suffix.
+* **Keys of other conventions** (ARKit, Meta visemes, VRM, Rhubarb; :mod:`fdl_addon.retarget.conventions`)
+  are detected from their names into the map's ``keysets`` and solved together.
 * **The map** lives on the mesh object as the JSON custom property ``fdl_fap_map``
   (:class:`FapMap`); :func:`write_text` mirrors it into a Text datablock for reading and editing.
 """
@@ -26,6 +28,7 @@ import numpy as np
 
 from ..engine import faps
 from ..engine.errors import FDLInputError
+from ..retarget import conventions
 
 FACE_TO_LOCAL = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 MAP_PROP = "fdl_fap_map"
@@ -168,11 +171,16 @@ class FapMap:
     armature: str = ""
     targets: dict[int, list] = field(default_factory=dict)   # FAP number -> [KeyChain | BoneTarget]
     fapu: dict[str, float] = field(default_factory=dict)
+    #: Keys of other conventions, solved together: convention -> {canonical name: key name}.
+    keysets: dict[str, dict[str, str]] = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        return {"format": "fdl-fap-map", "version": 1, "mesh": self.mesh, "armature": self.armature,
-                "fapu": self.fapu,
-                "faps": {str(n): [t.to_dict() for t in ts] for n, ts in sorted(self.targets.items())}}
+        d = {"format": "fdl-fap-map", "version": 1, "mesh": self.mesh, "armature": self.armature,
+             "fapu": self.fapu,
+             "faps": {str(n): [t.to_dict() for t in ts] for n, ts in sorted(self.targets.items())}}
+        if self.keysets:
+            d["keysets"] = {c: dict(sorted(k.items())) for c, k in sorted(self.keysets.items())}
+        return d
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict(), indent=1)
@@ -197,7 +205,16 @@ class FapMap:
                 else:
                     raise RigError(f"{where}: FAP {number}: a target needs 'keys' or 'bone'")
             targets[number] = parsed
-        return cls(d.get("mesh", ""), d.get("armature", ""), targets, dict(d.get("fapu", {})))
+        keysets = d.get("keysets", {})
+        if not isinstance(keysets, dict) or not all(
+                isinstance(k, dict) and all(isinstance(v, str) for v in k.values()) for k in keysets.values()):
+            raise RigError(f"{where}: 'keysets' must map a convention to {{canonical name: shape key}}")
+        for convention in keysets:
+            if convention not in conventions.MINIMUM:
+                raise RigError(f"{where}: unknown key convention {convention!r} "
+                               f"(known: {', '.join(conventions.MINIMUM)})")
+        return cls(d.get("mesh", ""), d.get("armature", ""), targets, dict(d.get("fapu", {})),
+                   {c: dict(k) for c, k in keysets.items()})
 
     @classmethod
     def from_json(cls, text: str, where: str = "map") -> FapMap:
@@ -207,7 +224,8 @@ class FapMap:
             raise RigError(f"{where}: invalid JSON at line {exc.lineno}: {exc.msg}") from None
 
     def key_names(self) -> set[str]:
-        return {k for ts in self.targets.values() for t in ts if isinstance(t, KeyChain) for k in t.names}
+        chains = {k for ts in self.targets.values() for t in ts if isinstance(t, KeyChain) for k in t.names}
+        return chains | {n for keys in self.keysets.values() for n in keys.values()}
 
     def bone_names(self) -> set[str]:
         return {t.bone for ts in self.targets.values() for t in ts if isinstance(t, BoneTarget)}
@@ -269,6 +287,8 @@ def build_map(obj, armature=None, bones: dict | None = None) -> FapMap:
                 chains.setdefault((number, side), []).append((ib or 10 ** 6, kb.name))
     for (number, side), items in sorted(chains.items()):
         fmap.targets.setdefault(number, []).append(KeyChain(side, [[n, None] for _, n in sorted(items)]))
+    if obj.data.shape_keys is not None:
+        fmap.keysets = conventions.detect(kb.name for kb in obj.data.shape_keys.key_blocks[1:])
     roles = find_bones(armature, bones)
 
     def add(number, target):

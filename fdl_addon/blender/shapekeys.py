@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..engine import faps
+from ..retarget import jaw as jaw_rotation
 from . import calibrate, regions, rigmap
 
 #: FAP -> (design magnitude of the positive key, of the negative key). ``None`` for the negative
@@ -179,11 +180,11 @@ def _rotation_chain(face, weight, number, magnitude, pivot, sign, steps):
     f = faps.fap(number)
     unit = rigmap.fapu_of(f, face.fapu)
     axis = np.array([1.0, 0.0, 0.0])
-    terms = calibrate.jaw_terms(face.points[f.feature_point], pivot, axis, _direction(number), 1.0)
-    lo, hi = calibrate.reach(terms)
+    terms = jaw_rotation.terms(face.points[f.feature_point], pivot, axis, _direction(number), 1.0)
+    lo, hi = jaw_rotation.reach(terms)
     # Stay well inside what the rotation can reach (a chin far below its joint mostly moves back).
     magnitude = min(magnitude, 0.8 * (hi if sign > 0 else -lo) / unit)
-    angle, beyond = calibrate.angle_for(np.array([sign * magnitude * unit]), terms)
+    angle, beyond = jaw_rotation.angle_for(np.array([sign * magnitude * unit]), terms)
     if beyond.any():
         raise rigmap.RigError(f"FAP {number}: cannot rotate {rigmap.FP_PREFIX}{f.feature_point} "
                               f"{magnitude} FAP units about the pivot")

@@ -13,13 +13,13 @@ def key_delta(mesh, name):
     return rigmap.local_to_face(calibrate.key_coords(kb) - calibrate.key_coords(kb.relative_key))
 
 
-def lid_positions(mesh, cal, base, values: dict):
+def lid_positions(mesh, plan, base, values: dict):
     """Shape-key math: the neutral mesh plus each FAP's chain weights times its key deltas."""
     co = base.copy()
     for number, value in values.items():
-        for plan in cal.plans[number]:
-            weights, _, _, _ = bake.chain_weights(np.array([value]), plan)
-            for name, w in zip(plan.names, weights[0], strict=True):
+        for chain in (c for c in plan.chains if c.fap == number):
+            weights, _, _, _ = chain.weights(np.array([value]))
+            for name, w in zip(chain.names, weights[0], strict=True):
                 if w:
                     co += w * key_delta(mesh, name)
     return co
@@ -29,12 +29,13 @@ def lid_positions(mesh, cal, base, values: dict):
 def test_upper_lid_closes_over_the_eyeball_without_passing_through_it(head):
     mesh, armature = open_rig(head)
     fmap = rigmap.load_map(mesh)
-    cal = calibrate.calibrate(mesh, armature, fmap, {19, 20, 21, 22})
+    plan = calibrate.calibrate(mesh, armature, fmap, {19, 20, 21, 22})
     base = rigmap.local_to_face(rigmap.basis_coords(mesh))
     groups = rigmap.feature_point_groups(mesh)
+    points = rigmap.feature_points(mesh, groups)
     for side, upper, lower, pupil in (("L", 19, 21, "3.5"), ("R", 20, 22, "3.6")):
         centre = shapekeys._bone_head(mesh, armature, "eye." + side)
-        radius = np.linalg.norm(cal.points[pupil] - centre)
+        radius = np.linalg.norm(points[pupil] - centre)
         motion = sum(np.linalg.norm(key_delta(mesh, rigmap.key_name(n, "pos")), axis=1)
                      for n in (upper, lower))
         moving = np.flatnonzero(motion > 1e-6)
@@ -42,12 +43,12 @@ def test_upper_lid_closes_over_the_eyeball_without_passing_through_it(head):
         assert len(near) > 20
         for top in np.linspace(-500, 1024, 13):
             for bottom in (0.0, 154.0):
-                co = lid_positions(mesh, cal, base, {upper: top, lower: bottom})
+                co = lid_positions(mesh, plan, base, {upper: top, lower: bottom})
                 assert np.linalg.norm(co[near] - centre, axis=1).min() >= radius, (top, bottom)
-        shut = lid_positions(mesh, cal, base, {upper: 870, lower: 154})   # the engine's closed lids
+        shut = lid_positions(mesh, plan, base, {upper: 870, lower: 154})   # the engine's closed lids
         top_lid = (shut[groups["3.1" if side == "L" else "3.2"][0]]).mean(axis=0)
         low_lid = (shut[groups["3.3" if side == "L" else "3.4"][0]]).mean(axis=0)
-        assert abs(top_lid[1] - low_lid[1]) < 0.1 * cal.fapu["IRISD0"]
+        assert abs(top_lid[1] - low_lid[1]) < 0.1 * plan.fapu["IRISD0"]
 
 
 def test_keys_stay_in_their_regions():

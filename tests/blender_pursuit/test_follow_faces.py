@@ -15,7 +15,6 @@ from pursuit_path import N_FRAMES, SPANS
 
 from fdl_addon.blender import action_api, bake, rigmap
 from fdl_addon.blender.live import FaceFollower, LiveRig
-from fdl_addon.engine.stream import FapStream
 
 EYES = ("eye.L", "eye.R")
 SIN5 = math.sin(math.radians(5))
@@ -161,8 +160,7 @@ def test_channels_match_the_baker_frame_for_frame(open_rig):
     fmap = rigmap.load_map(mesh)
     from fdl_addon.blender import calibrate
 
-    cal = calibrate.calibrate(mesh, armature, fmap, wanted)
-    planned = bake.plan_channels(cal, FapStream(values, np.ones_like(values, bool)), wanted)
+    planned = calibrate.calibrate(mesh, armature, fmap, wanted).forward(values, wanted)
     for i, row in enumerate(values):
         keys, rotations, _ = rig.channels(row)
         assert keys.keys() == planned.keys.keys()
