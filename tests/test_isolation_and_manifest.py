@@ -1,4 +1,5 @@
-"""The engine imports without Blender, and the extension manifest passes Blender's validator."""
+"""The engine and the retargeting core import without Blender, and the extension manifest passes
+Blender's validator."""
 
 import pkgutil
 import re
@@ -7,15 +8,22 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from fdltest import REPO
 
 import fdl_addon.engine
+import fdl_addon.retarget
+
+PACKAGES = {"engine": (fdl_addon.engine, "fdl_addon.engine.sync", 10),
+            "retarget": (fdl_addon.retarget, "fdl_addon.retarget.plan", 4)}
 
 
-def test_engine_and_all_its_modules_import_with_bpy_blocked():
-    modules = sorted(m.name for m in pkgutil.walk_packages(fdl_addon.engine.__path__, "fdl_addon.engine.")
+@pytest.mark.parametrize("package", sorted(PACKAGES))
+def test_bpy_free_packages_and_all_their_modules_import_with_bpy_blocked(package):
+    root, sample, least = PACKAGES[package]
+    modules = sorted(m.name for m in pkgutil.walk_packages(root.__path__, root.__name__ + ".")
                      if not m.name.endswith("__main__"))
-    assert "fdl_addon.engine.sync" in modules and len(modules) > 10
+    assert sample in modules and len(modules) > least
     code = ("import sys\nfor name in ('bpy', 'mathutils', 'bpy_extras'): sys.modules[name] = None\n"
             "import importlib\n"
             f"for m in {modules!r}: importlib.import_module(m)\n"
@@ -25,9 +33,10 @@ def test_engine_and_all_its_modules_import_with_bpy_blocked():
     assert result.stdout.strip() == "ok"
 
 
-def test_no_engine_source_imports_blender_modules_even_lazily():
+@pytest.mark.parametrize("package", sorted(PACKAGES))
+def test_no_bpy_free_source_imports_blender_modules_even_lazily(package):
     pattern = re.compile(r"^\s*(import|from)\s+(bpy|mathutils|bpy_extras)\b", re.MULTILINE)
-    for path in (REPO / "fdl_addon" / "engine").rglob("*.py"):
+    for path in (REPO / "fdl_addon" / package).rglob("*.py"):
         assert not pattern.search(path.read_text()), f"{path} imports a Blender module"
 
 

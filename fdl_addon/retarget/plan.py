@@ -166,17 +166,18 @@ class KeySet:
 
 @dataclass(frozen=True)
 class Expressibility:
-    """How well a head's key set reproduces one FAP alone: ``gain`` is the share of a probe value
-    the FAP gets (1 is exact), ``crosstalk`` the motion it leaks into the other FAPs, relative."""
+    """How well a head's key set reproduces one FAP set alone: ``gains`` holds, for a positive probe
+    value (and a negative one for a bidirectional FAP), the share of it the FAP gets (1 is exact);
+    ``crosstalk`` the motion the positive probe leaks into the other FAPs, relative to the probe."""
 
     fap: int
     source: str
-    gain: float
+    gains: tuple[float, ...]
     crosstalk: float
 
     @property
     def expressible(self) -> bool:
-        return abs(self.gain - 1.0) <= EXPRESSIBLE
+        return any(abs(g - 1.0) <= EXPRESSIBLE for g in self.gains)
 
 
 @dataclass(frozen=True)
@@ -331,8 +332,8 @@ class Plan:
 
     # -- what the head can express ----------------------------------------------------------------
     def expressibility(self) -> list[Expressibility]:
-        """For every FAP of the key set, how well it comes out when set alone (both signs of a
-        bidirectional FAP, the worse one counts). Chains and bones reproduce their FAP exactly."""
+        """For every FAP of the key set, how well it comes out when set alone. Chains and bones
+        reproduce their FAP exactly and are not listed."""
         ks = self.keyset
         if ks is None:
             return []
@@ -340,18 +341,14 @@ class Plan:
         for i, number in enumerate(ks.faps):
             fap = faps.fap(number)
             size = PROBE / AU_ROW_WEIGHT if fap.unit == "AU" else PROBE
-            scale = ks._scale
-            worst = None
-            for sign in (1.0, -1.0) if fap.bidirectional else (1.0,):
-                target = np.zeros(len(ks.faps))
-                target[i] = sign * size
-                got = ks.values(ks.weights(target[None, :]))[0]
-                gain = float(got[i] / target[i])
-                others = np.delete((got - target) * scale, i)
-                cross = float(np.linalg.norm(others) / (size * scale[i]))
-                if worst is None or abs(gain - 1.0) > abs(worst[0] - 1.0):
-                    worst = (gain, cross)
-            out.append(Expressibility(number, ks.source[i], *worst))
+            signs = (1.0, -1.0) if fap.bidirectional else (1.0,)
+            target = np.zeros((len(signs), len(ks.faps)))
+            target[:, i] = np.array(signs) * size
+            got = ks.values(ks.weights(target))
+            gains = tuple(float(g) for g in got[:, i] / target[:, i])
+            leak = np.delete((got[0] - target[0]) * ks._scale, i)
+            out.append(Expressibility(number, ks.source[i], gains,
+                                      float(np.linalg.norm(leak) / (size * ks._scale[i]))))
         return out
 
     def report(self) -> str:
@@ -367,6 +364,7 @@ class Plan:
             lines.append(f"  {self.keyset.convention} keys ({len(self.keyset.keys)}): "
                          f"{len(good)} FAPs expressible, {len(bad)} not")
             for e in good + bad:
-                lines.append(f"    FAP {e.fap:2d} {faps.fap(e.fap).name:<22} {e.source:<8} gain {e.gain:5.2f} "
-                             f"crosstalk {e.crosstalk:5.2f}{'' if e.expressible else '  (not expressible)'}")
+                gains = " / ".join(f"{g:+.2f}" for g in e.gains)
+                lines.append(f"    FAP {e.fap:2d} {faps.fap(e.fap).name:<22} {e.source:<8} gain {gains:<13} "
+                             f"crosstalk {e.crosstalk:.2f}{'' if e.expressible else '  (not expressible)'}")
         return "\n".join(lines)
