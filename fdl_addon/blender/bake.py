@@ -20,11 +20,10 @@ import numpy as np
 
 from ..engine import faps
 from ..engine.stream import FapStream
+from ..retarget.plan import LIP_PAIRS
 from . import action_api, calibrate, rigmap
 from .rigmap import RigError
 
-#: Inner-lip FAP -> outer-lip partner (Xface's rule: a FAP set on only one contour drives both).
-LIP_PAIRS = {4: 51, 5: 52, 6: 53, 7: 54, 8: 55, 9: 56, 10: 57, 11: 58, 12: 59, 13: 60}
 #: Custom property on the mesh naming the action its last bake wrote.
 ACTION_PROP = "fdl_action"
 

@@ -27,6 +27,9 @@ from ..engine import faps
 from . import jaw, quat
 from .solver import BoundedSolver
 
+#: Inner-lip FAP -> outer-lip partner (Xface's rule: a FAP set on only one contour drives both).
+LIP_PAIRS = {4: 51, 5: 52, 6: 53, 7: 54, 8: 55, 9: 56, 10: 57, 11: 58, 12: 59, 13: 60}
+_PARTNER = {**LIP_PAIRS, **{o: i for i, o in LIP_PAIRS.items()}}
 #: Values further than this (FAP units) beyond a target's range count as clamped.
 CLAMP_TOLERANCE = 0.5
 AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
@@ -332,8 +335,9 @@ class Plan:
 
     # -- what the head can express ----------------------------------------------------------------
     def expressibility(self) -> list[Expressibility]:
-        """For every FAP of the key set, how well it comes out when set alone. Chains and bones
-        reproduce their FAP exactly and are not listed."""
+        """For every FAP of the key set, how well it comes out when set alone (a lip FAP with its
+        other-contour partner, as a bake pairs them). Chains and bones reproduce their FAP exactly
+        and are not listed."""
         ks = self.keyset
         if ks is None:
             return []
@@ -344,9 +348,13 @@ class Plan:
             signs = (1.0, -1.0) if fap.bidirectional else (1.0,)
             target = np.zeros((len(signs), len(ks.faps)))
             target[:, i] = np.array(signs) * size
+            probed = [i]
+            if _PARTNER.get(number) in ks.faps:
+                probed.append(ks.faps.index(_PARTNER[number]))
+                target[:, probed[1]] = target[:, i]
             got = ks.values(ks.weights(target))
             gains = tuple(float(g) for g in got[:, i] / target[:, i])
-            leak = np.delete((got[0] - target[0]) * ks._scale, i)
+            leak = np.delete((got[0] - target[0]) * ks._scale, probed)
             out.append(Expressibility(number, ks.source[i], gains,
                                       float(np.linalg.norm(leak) / (size * ks._scale[i]))))
         return out
