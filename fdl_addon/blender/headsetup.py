@@ -4,8 +4,9 @@ nothing, so a failure leaves the mesh as it was.
 
 :func:`setup_keyed_head` is what the Head Setup panel's *Set Up From Shape Keys* runs; its report
 lists the points it placed, those it could not (with the reason) and the head's plan report (which
-FAPs its keys express, and how well). Mirrored marking (:func:`mark_mirrored`) marks the other
-side's point at the mirror image of the selection.
+FAPs its keys express, and how well). When the points the FAPU need cannot all be placed, none are
+marked and the keys play from the convention's documented table. Mirrored marking
+(:func:`mark_mirrored`) marks the other side's point at the mirror image of the selection.
 """
 
 from __future__ import annotations
@@ -96,6 +97,9 @@ def setup_keyed_head(obj, armature=None, *, keep_marked: bool = True) -> SetupRe
     saved_groups = {name: _group_contents(obj, rigmap.FP_PREFIX + name) for name in existing}
     saved_map = obj.get(rigmap.MAP_PROP)
     points, report.missing = proposed_points(obj)
+    fapu_points = {q for pair in rigmap.FAPU_POINTS.values() for q in pair}
+    if not fapu_points <= set(points) | existing:
+        points = {}                    # without the FAPU there is nothing to measure in: the table alone
     try:
         for name, (idx, w) in sorted(points.items()):
             if keep_marked and name in existing:

@@ -1,0 +1,165 @@
+"""Heads the project did not build (real bpy): ICT FaceKit's ARKit-keyed face set up from its own
+keys on the first try, and one probe ``.fap`` moving it and the bundled heads by the same fraction of
+their FAPU for the jaw, the lip corners and the eyelids; export inverts the solve; a failing setup
+leaves the mesh as it was; viseme keys without feature points play from the documented table."""
+
+import bpy
+import numpy as np
+import pytest
+from rigtools import RIGS, evaluated_face_coords, open_rig, point_at, stream_of
+
+from fdl_addon.blender import bake, fapio, headsetup, rigmap
+from fdl_addon.engine import faps
+from fdl_addon.engine.fapfile import write_fap
+from fdl_addon.engine.visemes import viseme_number, viseme_table
+
+ICT = RIGS / "thirdparty" / "ict_face.blend"
+LOWER_LIP = {5: -300, 52: -300, 10: -255, 11: -255, 57: -255, 58: -255}
+#: Frame 1 rest; 2 the jaw opens (with the lower lip, as the engine's visemes move it); 3 the lip
+#: corners stretch; 4 they rise; 5 the upper lids close half way.
+PROBE = [{}, {3: 300, **LOWER_LIP}, {6: 100, 7: 100, 53: 100, 54: 100}, {12: 150, 13: 150, 59: 150, 60: 150},
+         {19: 500, 20: 500}]
+#: (frame, feature point, face axis, sign, FAPU, FAP value) of each motion the probe asks for.
+EXPECTED = [(2, "2.1", 1, -1, "MNS0", 300), (3, "8.3", 0, 1, "MW0", 100), (3, "8.4", 0, -1, "MW0", 100),
+            (4, "8.3", 1, 1, "MNS0", 150), (4, "8.4", 1, 1, "MNS0", 150),
+            (5, "3.1", 1, -1, "IRISD0", 500), (5, "3.2", 1, -1, "IRISD0", 500)]
+
+
+def open_ict():
+    bpy.ops.wm.open_mainfile(filepath=str(ICT), load_ui=False)
+    return bpy.data.objects["ICTFace"]
+
+
+def probe_file(tmp_path):
+    path = tmp_path / "probe.fap"
+    write_fap(stream_of(PROBE), path)
+    return path
+
+
+def fractions(mesh, armature, path) -> dict:
+    """What the probe did to each feature point, as a fraction of what it asked for."""
+    fapio.import_fap(path, mesh, armature)
+    groups = rigmap.feature_point_groups(mesh)
+    fapu = rigmap.compute_fapu(rigmap.feature_points(mesh, groups))
+    rest = evaluated_face_coords(mesh, 1)
+    frames = {f: evaluated_face_coords(mesh, f) for f in range(2, len(PROBE) + 1)}
+    out = {}
+    for frame, point, axis, sign, unit, value in EXPECTED:
+        moved = (point_at(frames[frame], groups, point) - point_at(rest, groups, point))[axis] * sign
+        out[(frame, point)] = moved / fapu[unit] * faps.FAPU_DIVISOR / value
+    return out
+
+
+def test_ict_face_sets_up_from_its_own_keys_on_the_first_try():
+    mesh = open_ict()
+    assert not [g for g in mesh.vertex_groups if g.name.startswith(rigmap.FP_PREFIX)]
+    report = headsetup.setup_keyed_head(mesh)
+    assert not report.missing
+    for point in ("2.1", "2.2", "3.1", "3.3", "3.5", "3.6", "8.3", "8.4", "9.15"):
+        assert point in report.marked
+    fmap = rigmap.load_map(mesh)
+    assert fmap.keysets["arkit"]["eyeBlinkLeft"] == "eyeBlink_L"
+    assert len(fmap.keysets["arkit"]) == 53
+    # the points sit where a face has them: mouth below nose below eyes, left on +x
+    p = rigmap.feature_points(mesh)
+    assert p["2.1"][1] < p["2.2"][1] < p["9.15"][1] < p["3.5"][1]
+    assert p["3.5"][0] > 0 > p["3.6"][0] and p["8.3"][0] > 0 > p["8.4"][0]
+    expressible = {e.fap for e in report.plan.expressibility() if e.expressible}
+    assert {3, 6, 7, 12, 13, 19, 20, 53, 54} <= expressible
+    assert "open_jaw" in report.plan.report()
+
+
+@pytest.fixture(scope="module")
+def probed(tmp_path_factory):
+    path = probe_file(tmp_path_factory.mktemp("probe"))
+    out = {}
+    for name in ("round", "long"):
+        mesh, armature = open_rig(name)
+        out[name] = fractions(mesh, armature, path)
+    mesh = open_ict()
+    headsetup.setup_keyed_head(mesh)
+    out["ict"] = fractions(mesh, None, path)
+    return out
+
+
+@pytest.mark.parametrize("head", ["round", "long", "ict"])
+def test_one_probe_moves_every_head_by_the_same_fraction_of_its_fapu(probed, head):
+    for (frame, point), share in probed[head].items():
+        assert share == pytest.approx(1.0, abs=0.25), (head, frame, point, share)
+
+
+def test_the_heads_agree_with_each_other(probed):
+    for motion in probed["round"]:
+        shares = [probed[h][motion] for h in probed]
+        assert max(shares) / min(shares) < 1.25, (motion, shares)
+
+
+def test_export_of_a_solved_head_gives_the_probe_back(tmp_path):
+    mesh = open_ict()
+    headsetup.setup_keyed_head(mesh)
+    fapio.import_fap(probe_file(tmp_path), mesh)
+    out = fapio.baked_stream(mesh)
+    for frame, values in enumerate(PROBE):
+        for number, value in values.items():
+            assert out.mask[frame, number - 1]
+            assert out.values[frame, number - 1] == pytest.approx(value, abs=0.1 * abs(value) + 5), (frame, number)
+    assert abs(out.values[4, 2]) < 15                        # the lids frame leaves the jaw shut
+
+
+def test_without_the_points_for_the_fapu_the_keys_play_from_the_table():
+    mesh = open_ict()
+    for name in ("eyeBlink_L", "eyeBlink_R"):                 # without blinks there are no lids, no FAPU
+        mesh.shape_key_remove(mesh.data.shape_keys.key_blocks[name])
+    report = headsetup.setup_keyed_head(mesh)
+    assert "3.1" in report.missing and "eyeBlink" in report.missing["3.1"]
+    assert not report.marked and not [g for g in mesh.vertex_groups if g.name.startswith(rigmap.FP_PREFIX)]
+    assert set(report.plan.keyset.source) == {"table"} and 3 in report.plan.faps
+    bake.bake(stream_of([{3: 300, **LOWER_LIP}]), mesh)
+    bpy.context.scene.frame_set(1)
+    assert mesh.data.shape_keys.key_blocks["jawOpen"].value == pytest.approx(0.5, abs=0.1)
+
+
+def test_a_failed_setup_leaves_the_mesh_as_it_was():
+    mesh = open_ict()
+    mesh.shape_key_add(name=rigmap.key_name(19, "pos"), from_mix=False)      # a FAP key that moves nothing
+    with pytest.raises(rigmap.RigError) as info:
+        headsetup.setup_keyed_head(mesh)
+    assert "does not move FP_3.1" in str(info.value)
+    assert not [g for g in mesh.vertex_groups if g.name.startswith(rigmap.FP_PREFIX)]
+    assert rigmap.MAP_PROP not in mesh.keys()
+
+
+def test_mirrored_marking_marks_the_other_sides_point():
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.mesh.primitive_monkey_add()
+    monkey = bpy.context.active_object
+    co = rigmap.basis_coords(monkey)
+    left = int(np.argmax(co[:, 0]))
+    assert headsetup.mark_mirrored(monkey, "8.3", [left]) == "8.4"
+    right = rigmap.feature_point_groups(monkey)["8.4"][0]
+    assert co[right[0]] == pytest.approx(co[left] * [-1, 1, 1], abs=1e-5)
+    assert headsetup.mark_mirrored(monkey, "2.1", [0]) is None
+
+
+def test_viseme_keys_without_feature_points_play_from_the_table():
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.mesh.primitive_monkey_add()
+    monkey = bpy.context.active_object
+    monkey.shape_key_add(name="Basis", from_mix=False)
+    for name in ("viseme_sil", "viseme_PP", "viseme_FF", "viseme_aa", "viseme_O", "viseme_U"):
+        monkey.shape_key_add(name=name, from_mix=False)
+    fmap = rigmap.build_map(monkey)
+    assert set(fmap.keysets) == {"viseme"} and fmap.keysets["viseme"]["viseme_aa"] == "viseme_aa"
+    rigmap.store_map(monkey, fmap)
+    a, u = viseme_table()[viseme_number("a")], viseme_table()[viseme_number("u")]
+    values = np.stack([a, u, 0.5 * a])
+    stream = stream_of([{n + 1: v for n, v in enumerate(row) if v} for row in values])
+    bake.bake(stream, monkey)
+    blocks = monkey.data.shape_keys.key_blocks
+    got = []
+    for frame in (1, 2, 3):
+        bpy.context.scene.frame_set(frame)
+        got.append((blocks["viseme_aa"].value, blocks["viseme_U"].value, blocks["viseme_O"].value))
+    assert got[0][0] == pytest.approx(1.0, abs=0.02) and got[0][1] < 0.05
+    assert got[1][1] == pytest.approx(1.0, abs=0.02) and got[1][0] < 0.05
+    assert got[2][0] == pytest.approx(0.5, abs=0.02)
