@@ -127,7 +127,7 @@ def calibrate(mesh, armature, fmap: rigmap.FapMap, used: set[int] | None = None)
         fap = faps.fap(number)
         for target in fmap.targets[number]:
             if isinstance(target, MapChain):
-                chains.append(_chain(mesh, fap, target, groups, fapu, key_blocks))
+                chains.append(measure_chain(mesh, fap, target, groups, fapu, key_blocks))
             else:
                 bones.append(_bone_drive(mesh, armature, fap, target, groups, points, fapu, deform,
                                          frames_cache))
@@ -178,7 +178,8 @@ def _check(mesh, armature, fmap, wanted, groups, key_blocks) -> None:
         raise RigError(f"rig {mesh.name!r} is missing " + "; ".join(problems))
 
 
-def _chain(mesh, fap, target: MapChain, groups, fapu, key_blocks) -> KeyChain:
+def measure_chain(mesh, fap, target: MapChain, groups, fapu, key_blocks) -> KeyChain:
+    """The chain of one FAP's keys, each measured (a RigError when a key does not move its point)."""
     group = groups.get(fap.feature_point)
     at = np.array([measure_key(key_blocks[name], fap, target.side, group, fapu, mesh.name) if group
                    else float(stored or 0.0) for name, stored in target.keys])

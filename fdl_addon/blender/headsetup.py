@@ -17,7 +17,7 @@ import numpy as np
 
 from ..retarget import conventions, propose
 from ..retarget.plan import Plan
-from . import calibrate, rigmap
+from . import calibrate, rigmap, shapekeys
 from .rigmap import RigError
 
 #: Feature points whose mirror image is the other side's (left -> right; the table is symmetric).
@@ -126,6 +126,39 @@ def setup_keyed_head(obj, armature=None, *, keep_marked: bool = True) -> SetupRe
             obj[rigmap.MAP_PROP] = saved_map
         raise
     return report
+
+
+def setup_head(obj, armature=None) -> tuple[SetupReport, object]:
+    """Head Setup in one go: a head with keys of a known convention is set up from them
+    (:func:`setup_keyed_head`); any other head gets its feature points proposed from the mesh (the
+    ones already marked are kept), checked (a RigError names each point to move and where) and its
+    FAP shape keys generated. All or nothing. Returns the report and the generator's (or None)."""
+    keys = obj.data.shape_keys
+    names = [kb.name for kb in keys.key_blocks[1:]] if keys is not None else []
+    if conventions.detect(names):
+        return setup_keyed_head(obj, armature), None
+    report = SetupReport()
+    existing = {vg.name[len(rigmap.FP_PREFIX):] for vg in obj.vertex_groups if vg.name.startswith(rigmap.FP_PREFIX)}
+    co = rigmap.local_to_face(rigmap.basis_coords(obj))
+    points, report.missing = propose.from_mesh(co, shapekeys.components(obj.data))
+    chosen = {n: v for n, v in points.items() if n not in existing}
+    report.kept = sorted(existing & set(points))
+    positions = rigmap.feature_points(obj)
+    positions.update(rigmap.average_points(co, chosen))
+    problems = propose.check(positions)
+    if problems:
+        raise RigError(f"head {obj.name!r}: " + "; ".join(problems))
+    for name, (idx, w) in sorted(chosen.items()):
+        mark(obj, name, idx, w)
+        report.marked.append(name)
+    try:
+        generated = shapekeys.generate(obj, armature)
+        report.plan = calibrate.calibrate(obj, armature, rigmap.load_map(obj))
+    except Exception:
+        for name in report.marked:
+            obj.vertex_groups.remove(obj.vertex_groups[rigmap.FP_PREFIX + name])
+        raise
+    return report, generated
 
 
 def _group_contents(obj, group_name: str):

@@ -258,10 +258,7 @@ class FDL_OT_generate_shape_keys(FDLOperator, bpy.types.Operator):
 
         def work():
             armature = head.find_armature()
-            report = shapekeys.generate(head, armature)
-            skipped = len(report.skipped)
-            return (f"created {len(report.created)} FAP shape keys on {head.name}"
-                    + (f" ({skipped} FAPs skipped)" if skipped else ""))
+            return shapekeys.generate(head, armature).summary(head.name)
         return self.guarded(work)
 
 

@@ -108,9 +108,15 @@ class Mouth:
             hh = np.abs(h[sel])
             self.t[sel] = hh / hx
             self.beyond[sel] = np.maximum(hh - hx, 0.0)
-            self.depth[sel] = np.interp(co[sel, 0], ox, [v[2] for v in outer]) - co[sel, 2]
+            outer_z = [v[2] for v in outer]
+            # a closed mouth's inner contour may lie in a crease deep behind the lips' fronts: depth
+            # beyond the usual margin counts from the contour's own, so the lips reach into it
+            inner_depth = np.maximum(np.interp(ix, ox, outer_z) - np.array([v[2] for v in inner]) - 0.12 * mw, 0.0)
+            self.depth[sel] = np.interp(co[sel, 0], ox, outer_z) - co[sel, 2] - \
+                np.interp(co[sel, 0], ix, inner_depth)
         above_nose = (p["9.15"][1] - p["8.1"][1]) if "9.15" in p else 0.5 * mns
-        below_chin = (p["8.2"][1] - p["2.10"][1]) if "2.10" in p else 0.6 * mns
+        chin = p.get("2.10", p.get("2.1"))
+        below_chin = (p["8.2"][1] - chin[1]) if chin is not None else 0.6 * mns
         self.skin_reach = (min(0.45 * mns, 0.85 * above_nose), min(0.6 * mns, 0.9 * below_chin))
         self.behind = fall(self.depth - 0.12 * mw, 0.25 * mw) * skin
         self.corner_fade = 0.3 * mw
@@ -260,7 +266,9 @@ def lid_weight(face: Face, side: str, centre: np.ndarray, upper: bool) -> np.nda
         beyond = np.minimum(p_low * lateral + mid * (1 - lateral), mid) - pitch
         angular = fall(beyond - 0.25, 0.45)
     radial = fall(r - margin_r - 0.25 * iris, 1.0 * iris)
-    return region * turn * angular * radial * face.part_of(e["upper" if upper else "lower"])
+    # never across the midline into the other eye's lids (big eyes close together, as Suzanne's)
+    own_side = smooth(face.co[:, 0] * np.sign(centre[0]) / (0.1 * face.fapu["ES0"]) + 0.5)
+    return region * turn * angular * radial * own_side * face.part_of(e["upper" if upper else "lower"])
 
 
 def radial_weight(face: Face, name: str, radius: float, side_sign: float = 0.0) -> np.ndarray:

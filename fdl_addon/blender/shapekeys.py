@@ -47,6 +47,16 @@ class GenerateReport:
     skipped: dict[int, str] = field(default_factory=dict)     # FAP -> why no key
     jaw: str = "none"                                         # 'bone', 'keys' or 'none'
 
+    def summary(self, head: str) -> str:
+        """One line: how many keys were made, then every skipped FAP with its reason (grouped)."""
+        text = f"created {len(self.created)} FAP shape keys on {head}"
+        if self.skipped:
+            why: dict[str, list[int]] = {}
+            for number, reason in sorted(self.skipped.items()):
+                why.setdefault(reason, []).append(number)
+            text += "; skipped " + "; ".join(f"FAP {', '.join(map(str, ns))}: {reason}" for reason, ns in why.items())
+        return text
+
 
 def components(mesh) -> np.ndarray:
     """Connected-component label of every vertex."""
@@ -99,8 +109,20 @@ def eye_centre(obj, face: regions.Face, side: str, armature=None, bones=None) ->
     pupil = face.points[e["pupil"]]
     part = face.part_of(e["pupil"])
     if not part[face.members[e["upper"]]].any() and part.sum() < 0.2 * len(part):
-        return face.co[part].mean(axis=0)
+        return sphere_centre(face.co[part])
     return pupil - np.array([0.0, 0.0, 0.5 * face.fapu["IRISD0"] * 1.2])
+
+
+def sphere_centre(points: np.ndarray) -> np.ndarray:
+    """Centre of the sphere through ``points`` (least squares): an eyeball's centre even when the
+    part is only its front dome, as on Suzanne."""
+    a = np.hstack([2.0 * points, np.ones((len(points), 1))])
+    b = (points * points).sum(axis=1)
+    solution, *_ = np.linalg.lstsq(a, b, rcond=None)
+    centre = solution[:3]
+    mean = points.mean(axis=0)
+    # a flat disc fits no sphere: fall back to the middle of the part
+    return centre if np.linalg.norm(centre - mean) < 2.0 * np.ptp(points, axis=0).max() else mean
 
 
 def jaw_pivot(obj, face: regions.Face, armature=None, bones=None) -> np.ndarray:
@@ -114,7 +136,9 @@ def jaw_pivot(obj, face: regions.Face, armature=None, bones=None) -> np.ndarray:
     if ears:
         middle = np.mean(ears, axis=0)
         return np.array([0.0, middle[1] - 0.15 * face.fapu["ENS0"], middle[2] + 0.25 * face.fapu["ES0"]])
-    return np.array([0.0, p["9.15"][1], p["2.1"][2] - 1.3 * face.fapu["MW0"]])
+    # behind the chin by about a mouth width, or an eye separation on a head with a small mouth
+    behind = 1.3 * max(face.fapu["MW0"], face.fapu["ES0"])
+    return np.array([0.0, p["9.15"][1], p["2.1"][2] - behind])
 
 
 def rotate(co, pivot, axis, angle):
@@ -210,7 +234,59 @@ def generate(obj, armature=None, *, only=None, jaw: str = "auto",
     ``only``: FAP numbers to generate (default all the rules know). ``jaw``: 'bone' to leave
     open_jaw/thrust_jaw/shift_jaw to the armature's jaw bone (it must deform the mesh through a
     vertex group of its name), 'keys' for shape keys, 'auto' for the bone when that is possible.
+    All or nothing: when anything fails, the keys made (and any replaced) and the map are put back
+    as they were before the RigError is raised.
     """
+    keys = obj.data.shape_keys
+    before = {kb.name: calibrate.key_coords(kb) for kb in keys.key_blocks} if keys is not None else None
+    saved_map = obj.get(rigmap.MAP_PROP)
+    try:
+        return _generate(obj, armature, only, jaw, bones)
+    except Exception:
+        _restore_keys(obj, before)
+        if saved_map is None:
+            obj.pop(rigmap.MAP_PROP, None)
+        else:
+            obj[rigmap.MAP_PROP] = saved_map
+        raise
+
+
+def _drop_unmeasurable(obj, armature, bones, face, report: GenerateReport) -> None:
+    """Measure every FAP's new keys; a FAP whose keys do not move its feature point as they should
+    loses them and is listed as skipped with the reason."""
+    fmap = rigmap.build_map(obj, armature, bones)
+    groups, _ = calibrate.vertex_groups(obj, armature)
+    blocks = obj.data.shape_keys.key_blocks
+    made = set(report.created)
+    for number, targets in sorted(fmap.targets.items()):
+        chains = [t for t in targets if isinstance(t, rigmap.KeyChain) and set(t.names) <= made]
+        try:
+            for chain in chains:
+                calibrate.measure_chain(obj, faps.fap(number), chain, groups, face.fapu, blocks)
+        except rigmap.RigError as exc:
+            for chain in chains:
+                for name in chain.names:
+                    obj.shape_key_remove(blocks[name])
+                    report.created.remove(name)
+            report.skipped[number] = exc.message
+
+
+def _restore_keys(obj, before) -> None:
+    """Remove the keys added since ``before`` (name -> coordinates) and put back replaced ones."""
+    keys = obj.data.shape_keys
+    if keys is None:
+        return
+    if before is None:
+        obj.shape_key_clear()
+        return
+    for kb in list(keys.key_blocks):
+        if kb.name not in before:
+            obj.shape_key_remove(kb)
+        else:
+            kb.data.foreach_set("co", before[kb.name].astype(np.float32).ravel())
+
+
+def _generate(obj, armature, only, jaw, bones) -> GenerateReport:
     face = face_context(obj)                      # raises RigError on missing FAPU points
     report = GenerateReport()
     roles = rigmap.find_bones(armature, bones)
@@ -275,6 +351,7 @@ def generate(obj, armature=None, *, only=None, jaw: str = "auto",
             report.created.append(name)
         except rigmap.RigError as exc:
             report.skipped[number] = exc.message
+    _drop_unmeasurable(obj, armature, bones, face, report)
     fmap = rigmap.build_map(obj, armature, bones)
     calibrate.calibrate(obj, armature, fmap)          # fills in every key's FAP value
     rigmap.store_map(obj, fmap)

@@ -21,6 +21,9 @@ import numpy as np
 CORNER_KEYS = ("mouthSmile", "mouthStretch", "mouthDimple")
 BLINK_KEY = "eyeBlink"
 BROW_INNER, BROW_OUTER = "browInnerUp", "browOuterUp"
+#: Height of the bands the midline silhouette is taken in, as a share of the head's width (fine
+#: enough to keep a closed mouth's crease, which lies between two lips' fronts).
+PROFILE_STEP = 0.004
 
 
 def _side_key(motion, base: str, side: str):
@@ -31,6 +34,15 @@ def mirror_vertex(co: np.ndarray, index: int) -> int:
     """The vertex nearest the mirror image (x -> -x) of vertex ``index``."""
     target = co[index] * np.array([-1.0, 1.0, 1.0])
     return int(np.argmin(np.linalg.norm(co - target, axis=1)))
+
+
+def _midline(co, idx, width: float) -> np.ndarray:
+    """The vertices of ``idx`` on the midline (a narrow band; wider when the mesh is not symmetric)."""
+    for share in (0.005, 0.02):
+        mid = idx[np.abs(co[idx, 0]) < share * width]
+        if len(mid) >= 12:
+            return mid
+    return mid
 
 
 def _one(i) -> tuple[np.ndarray, np.ndarray]:
@@ -57,7 +69,8 @@ def from_keys(co: np.ndarray, motion: dict[str, np.ndarray]) -> tuple[dict, dict
     width = float(np.ptp(co[:, 0]))
     points: dict[str, tuple] = {}
     missing: dict[str, str] = {}
-    mid = np.abs(co[:, 0]) < 0.02 * width
+    mid = np.zeros(len(co), bool)
+    mid[_midline(co, np.arange(len(co)), width)] = True
 
     jaw = motion.get("jawOpen")
     if jaw is None:
@@ -121,7 +134,7 @@ def from_keys(co: np.ndarray, motion: dict[str, np.ndarray]) -> tuple[dict, dict
         lip_t = points["2.2"][0][0]
         eye_y = co[points["3.1"][0][0], 1]
         band = np.flatnonzero(mid & (co[:, 1] > co[lip_t, 1]) & (co[:, 1] < eye_y))
-        profile = _profile(co, band, 0.01 * width)
+        profile = _profile(co, band, PROFILE_STEP * width)
         if len(profile) > 4:
             tip = int(profile[np.argmax(co[profile, 2])])
             lip = profile[co[profile, 1] < 0.5 * (co[tip, 1] + co[lip_t, 1])]
@@ -134,3 +147,176 @@ def from_keys(co: np.ndarray, motion: dict[str, np.ndarray]) -> tuple[dict, dict
         if name not in points and name not in missing:
             missing[name] = "no upper lip and eyes to find the nose base between"
     return points, missing
+
+
+def _chord_depth(co, idx, a: int, b: int) -> np.ndarray:
+    """How far behind the straight line from profile point ``a`` to ``b`` (in the y-z plane) each
+    point of ``idx`` lies."""
+    ya, za, yb, zb = co[a, 1], co[a, 2], co[b, 1], co[b, 2]
+    t = (co[idx, 1] - ya) / (yb - ya)
+    return za + t * (zb - za) - co[idx, 2]
+
+
+def from_mesh(co: np.ndarray, part: np.ndarray) -> tuple[dict, dict[str, str]]:
+    """Feature points from the shape of a neutral head facing +z (face coordinates) whose eyeballs
+    are separate parts: ``({fp: (indices, weights)}, {fp: why it is missing})``.
+
+    The eyes are the two mirror-image parts beside the midline; lids are the skin touching them above
+    and below the pupil (their front-most point); on the midline silhouette, the nose tip sticks out
+    furthest below the eyes, the chin is the corner furthest forward and down, the mouth line the
+    deepest point between them (in their lower two thirds), the lips' fronts lie either side of it
+    and the nose base is the deepest point between the nose tip and the upper lip; the inner mouth
+    corners are where the mouth line, followed sideways, stops being a crease, the outer ones the
+    skin just beyond."""
+    co = np.asarray(co, float)
+    labels, sizes = np.unique(part, return_counts=True)
+    skin_label = labels[np.argmax(sizes)]
+    skin = np.flatnonzero(part == skin_label)
+    width = float(np.ptp(co[skin, 0]))
+    points: dict[str, tuple] = {}
+    missing: dict[str, str] = {}
+
+    eyes = {}
+    for lab in labels:
+        if lab == skin_label:
+            continue
+        c = co[part == lab].mean(axis=0)
+        if c[0] > 0.05 * width:
+            mate = [m for m in labels if m != lab and m != skin_label
+                    and np.linalg.norm(co[part == m].mean(axis=0) * [-1, 1, 1] - c) < 0.05 * width]
+            if mate:
+                eyes["L"], eyes["R"] = lab, mate[0]
+                break
+    if not eyes:
+        for p in ("3.1", "3.2", "3.3", "3.4", "3.5", "3.6"):
+            missing[p] = "no pair of eyeball parts to find the eyes by; mark it by hand"
+    for side, (top, bottom, pupil) in {"L": ("3.1", "3.3", "3.5"), "R": ("3.2", "3.4", "3.6")}.items():
+        if side not in eyes:
+            continue
+        ball = np.flatnonzero(part == eyes[side])
+        front = int(ball[np.argmax(co[ball, 2])])
+        points[pupil] = _one(front)
+        radius = float(np.max(np.linalg.norm(co[ball] - co[ball].mean(axis=0), axis=1)))
+        near = skin[np.min(np.linalg.norm(co[skin][:, None, :] - co[ball][None, :, :], axis=2), axis=1)
+                    < 0.35 * radius]
+        if not len(near):
+            missing[top] = missing[bottom] = "no skin touches the eyeball"
+            continue
+        off = np.abs(co[near, 0] - co[front, 0])
+        points[top] = _one(near[np.argmax(co[near, 1] - 2.0 * off)])
+        points[bottom] = _one(near[np.argmin(co[near, 1] + 2.0 * off)])
+
+    depth = float(np.ptp(co[skin, 2]))
+    front = skin[co[skin, 2] > co[skin, 2].max() - 0.25 * depth]
+    mid = _midline(co, front, width)
+    profile = _profile(co, mid, PROFILE_STEP * width)
+    eye_y = co[points["3.5"][0][0], 1] if "3.5" in points else np.max(co[profile, 1])
+    below = profile[co[profile, 1] < eye_y]
+    if len(below) < 6:
+        missing.update({p: "the midline below the eyes is too short" for p in ("2.1", "2.2", "9.15")})
+        return points, missing
+    tip = int(below[np.argmax(co[below, 2])])
+    under = below[co[below, 1] < co[tip, 1]]
+    chin = int(under[np.argmax(co[under, 2] - co[under, 1])])
+    span = under[co[under, 1] > co[chin, 1]]
+    share = (co[tip, 1] - co[span, 1]) / (co[tip, 1] - co[chin, 1])
+    lower = span[share > 0.35]
+    if not len(lower):
+        missing.update({p: "no mouth between the nose and the chin" for p in ("2.2", "2.3")})
+        return points, missing
+    line = int(lower[np.argmax(_chord_depth(co, lower, tip, chin))])
+    above = span[(co[span, 1] > co[line, 1])]
+    beneath = span[(co[span, 1] < co[line, 1])]
+    if not len(above) or not len(beneath):
+        missing.update({p: "no lips either side of the mouth line" for p in ("2.2", "2.3")})
+        return points, missing
+    lip_b = int(beneath[np.argmax(co[beneath, 1])])
+    points["2.2"], points["2.3"] = _one(line), _one(lip_b)
+    upper_lip = above[co[above, 1] < co[line, 1] + 0.5 * (co[tip, 1] - co[line, 1])]
+    crest_t = int(upper_lip[np.argmax(co[upper_lip, 2])]) if len(upper_lip) else line
+    crest_b = int(beneath[np.argmax(co[beneath, 2] - 1e-3 * co[beneath, 1])])   # ties: the lower
+    points["8.1"], points["8.2"] = _one(crest_t), _one(crest_b)
+    points["2.1"], points["9.3"] = _one(chin), _one(tip)
+    chin_front = beneath[co[beneath, 1] < co[crest_b, 1]]
+    if len(chin_front):
+        points["2.10"] = _one(chin_front[np.argmax(co[chin_front, 2])])
+    nose = span[(co[span, 1] < co[tip, 1]) & (co[span, 1] > co[crest_t, 1])]
+    if len(nose):
+        points["9.15"] = _one(nose[np.argmax(_chord_depth(co, nose, tip, crest_t))])
+    else:
+        missing["9.15"] = "no nose base between the nose tip and the upper lip"
+    lip_height = max(co[crest_t, 1] - co[crest_b, 1], 0.02 * width)
+    for side, outer, inner in (("L", "8.3", "2.4"), ("R", "8.4", "2.5")):
+        sign = 1.0 if side == "L" else -1.0
+        corner = _follow_crease(co, skin, line, sign, lip_height, width)
+        points[inner] = _one(corner)
+        # the outer corner: the nearest skin just beyond the end of the mouth line
+        beyond = skin[co[skin, 0] * sign > co[corner, 0] * sign + 1e-6]
+        points[outer] = _one(beyond[np.argmin(np.linalg.norm(co[beyond] - co[corner], axis=1))])
+    return points, missing
+
+
+def _follow_crease(co, skin, start: int, sign: float, lip_height: float, width: float) -> int:
+    """Follow the mouth line sideways from the midline; returns the last vertex where it is still a
+    crease (deeper than the lips above and below it by a fifth of its depth on the midline)."""
+    step = 0.02 * width
+    y = co[start, 1]
+    last, depth0 = start, None
+    for k in range(1, 60):
+        x = sign * k * step
+        ring = skin[(np.abs(co[skin, 0] - x) < 0.75 * step) & (np.abs(co[skin, 1] - y) < 1.5 * lip_height)]
+        if len(ring) < 3:
+            break
+        front = _profile(co, ring, 0.05 * lip_height)
+        if len(front) < 3:
+            break
+        inner = front[np.abs(co[front, 1] - y) < 0.6 * lip_height]
+        if not len(inner):
+            break
+        deepest = int(inner[np.argmin(co[inner, 2])])
+        up = front[co[front, 1] > co[deepest, 1]]
+        down = front[co[front, 1] < co[deepest, 1]]
+        if not len(up) or not len(down):
+            break
+        depth = min(co[up, 2].max(), co[down, 2].max()) - co[deepest, 2]
+        depth0 = depth if depth0 is None else depth0
+        if depth < 0.2 * depth0 or depth <= 0:
+            break
+        last, y = deepest, co[deepest, 1]
+    return last
+
+
+#: What each checked point is, for messages.
+NAMES = {"2.1": "chin", "2.2": "upper lip (inner, middle)", "2.3": "lower lip (inner, middle)",
+         "3.1": "left upper lid", "3.2": "right upper lid", "3.3": "left lower lid", "3.4": "right lower lid",
+         "3.5": "left pupil", "3.6": "right pupil", "8.3": "left mouth corner", "8.4": "right mouth corner",
+         "9.15": "nose base"}
+
+
+def check(points: dict[str, np.ndarray]) -> list[str]:
+    """What is wrong with marked feature points (face coordinates), one sentence per point to move,
+    saying where it should go. Empty when the layout is a face's."""
+    p = points
+    out = []
+
+    def name(fp):
+        return f"FP_{fp} ({NAMES.get(fp, 'feature point')})"
+
+    for fp, side in (("3.5", 1.0), ("3.1", 1.0), ("3.3", 1.0), ("8.3", 1.0),
+                     ("3.6", -1.0), ("3.2", -1.0), ("3.4", -1.0), ("8.4", -1.0)):
+        if fp in p and p[fp][0] * side <= 0:
+            where = "+X" if side > 0 else "-X"
+            out.append(f"{name(fp)} is on the head's other side: a head faces -Y, so its "
+                       f"{'left' if side > 0 else 'right'} side is at {where}; move the point or turn the head")
+    for top, bottom in (("3.1", "3.3"), ("3.2", "3.4")):
+        if top in p and bottom in p and p[top][1] <= p[bottom][1]:
+            out.append(f"{name(bottom)} is not below {name(top)}: move it down onto the lower lid")
+    chain = [fp for fp in ("3.5", "9.15", "2.2", "2.3", "2.1") if fp in p]
+    for upper, lower in zip(chain, chain[1:], strict=False):
+        if upper == "3.5" and "3.6" in p:
+            height = 0.5 * (p["3.5"][1] + p["3.6"][1])
+        else:
+            height = p[upper][1]
+        if p[lower][1] >= height:
+            out.append(f"{name(lower)} is not below {name(upper)}: move it down (+Z is up)")
+    return out

@@ -1,14 +1,15 @@
 """Heads the project did not build (real bpy): ICT FaceKit's ARKit-keyed face set up from its own
-keys on the first try, and one probe ``.fap`` moving it and the bundled heads by the same fraction of
-their FAPU for the jaw, the lip corners and the eyelids; export inverts the solve; a failing setup
-leaves the mesh as it was; viseme keys without feature points play from the documented table."""
+keys and Blender's Suzanne from its mesh, both on the first try, and one probe ``.fap`` moving them
+and the bundled heads by the same fraction of their FAPU for the jaw, the lip corners and the
+eyelids; export inverts the solve; a failing setup leaves the mesh as it was; viseme keys without
+feature points play from the documented table."""
 
 import bpy
 import numpy as np
 import pytest
 from rigtools import RIGS, evaluated_face_coords, open_rig, point_at, stream_of
 
-from fdl_addon.blender import bake, fapio, headsetup, rigmap
+from fdl_addon.blender import bake, fapio, headsetup, rigmap, shapekeys
 from fdl_addon.engine import faps
 from fdl_addon.engine.fapfile import write_fap
 from fdl_addon.engine.visemes import viseme_number, viseme_table
@@ -28,6 +29,12 @@ EXPECTED = [(2, "2.1", 1, -1, "MNS0", 300), (3, "8.3", 0, 1, "MW0", 100), (3, "8
 def open_ict():
     bpy.ops.wm.open_mainfile(filepath=str(ICT), load_ui=False)
     return bpy.data.objects["ICTFace"]
+
+
+def suzanne():
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.mesh.primitive_monkey_add()
+    return bpy.context.active_object
 
 
 def probe_file(tmp_path):
@@ -79,10 +86,39 @@ def probed(tmp_path_factory):
     mesh = open_ict()
     headsetup.setup_keyed_head(mesh)
     out["ict"] = fractions(mesh, None, path)
+    monkey = suzanne()
+    headsetup.setup_head(monkey)
+    out["suzanne"] = fractions(monkey, None, path)
     return out
 
 
-@pytest.mark.parametrize("head", ["round", "long", "ict"])
+def test_suzanne_sets_up_from_her_mesh_on_the_first_try():
+    monkey = suzanne()
+    report, generated = headsetup.setup_head(monkey)
+    assert {"2.1", "2.2", "2.3", "3.1", "3.3", "3.5", "3.6", "8.3", "8.4", "9.15"} <= set(report.marked)
+    p = rigmap.feature_points(monkey)
+    assert p["2.1"][1] < p["2.3"][1] < p["2.2"][1] < p["9.15"][1] < p["3.5"][1]
+    assert p["3.1"][1] > p["3.5"][1] > p["3.3"][1]
+    assert p["8.3"][0] > 0.05 and p["8.4"][0] < -0.05                  # the corners leave the midline
+    # every FAP the generator knows is either made or listed with its reason
+    made = {rigmap.parse_key_name(n)[0] for n in generated.created}
+    assert {3, 4, 5, 6, 7, 12, 13, 19, 20, 21, 22, 53, 54} <= made
+    assert made | set(generated.skipped) == set(shapekeys.DESIGN)
+    assert "FAP 31" in generated.summary("Suzanne") and "no feature point FP_4.1" in generated.summary("Suzanne")
+
+
+def test_a_misplaced_point_is_named_before_anything_is_generated():
+    monkey = suzanne()
+    co = rigmap.basis_coords(monkey)
+    headsetup.mark(monkey, "3.3", [int(np.argmax(co[:, 2]))])            # the left lower lid on top of the head
+    with pytest.raises(rigmap.RigError) as info:
+        headsetup.setup_head(monkey)
+    assert "FP_3.3 (left lower lid) is not below FP_3.1" in str(info.value)
+    assert monkey.data.shape_keys is None
+    assert [g.name for g in monkey.vertex_groups] == ["FP_3.3"]
+
+
+@pytest.mark.parametrize("head", ["round", "long", "ict", "suzanne"])
 def test_one_probe_moves_every_head_by_the_same_fraction_of_its_fapu(probed, head):
     for (frame, point), share in probed[head].items():
         assert share == pytest.approx(1.0, abs=0.25), (head, frame, point, share)
