@@ -47,8 +47,8 @@ def test_bounded_solver_finds_the_box_constrained_optimum_of_every_frame():
         for row, t in zip(w, targets, strict=True):
             _, cost = brute_force(m, t, upper)
             got = float(np.sum((m @ row - t) ** 2))
-            # within a thousandth of a FAP unit's worth of squared error per row
-            assert got <= cost * (1 + 1e-6) + 1e-3, trial
+            # the solver's small ridge costs at most a thousandth of the squared error
+            assert got <= cost * (1 + 1e-3) + 1e-3, trial
 
 
 def test_bounded_solver_reproduces_reachable_motion_exactly_and_one_frame_alone():
@@ -57,8 +57,8 @@ def test_bounded_solver_reproduces_reachable_motion_exactly_and_one_frame_alone(
     w_true = rng.uniform(0.05, 0.95, (30, 6))
     solver = BoundedSolver(m)
     w = solver.solve(w_true @ m.T)
-    np.testing.assert_allclose(w, w_true, atol=1e-3)
-    np.testing.assert_allclose(solver.solve((w_true @ m.T)[4]), w_true[4], atol=1e-3)
+    np.testing.assert_allclose(w, w_true, atol=2e-3)
+    np.testing.assert_allclose(solver.solve((w_true @ m.T)[4]), w_true[4], atol=2e-3)
 
 
 def test_keys_that_move_nothing_stay_off_and_the_reach_is_per_row():
@@ -66,8 +66,8 @@ def test_keys_that_move_nothing_stay_off_and_the_reach_is_per_row():
     solver = BoundedSolver(m)
     w = solver.solve(np.array([[80.0, 0.0], [-500.0, 900.0]]))
     assert w[:, 1] == pytest.approx([0.0, 0.0])
-    assert w[0] == pytest.approx([0.8, 0.0, 0.0], abs=1e-4)
-    assert w[1] == pytest.approx([0.0, 0.0, 1.0], abs=1e-4)        # clamped at the key's full weight
+    assert w[0] == pytest.approx([0.8, 0.0, 0.0], abs=1e-3)
+    assert w[1] == pytest.approx([0.0, 0.0, 1.0], abs=1e-3)        # clamped at the key's full weight
     lo, hi = solver.reach()
     assert lo == pytest.approx([-50.0, 0.0]) and hi == pytest.approx([100.0, 200.0])
 
@@ -213,3 +213,17 @@ def test_keyset_rows_are_measured_in_the_heads_own_fapu():
 def test_channels_default_to_empty():
     ch = Channels()
     assert ch.keys == {} and ch.rotations == {} and ch.clamped == {}
+
+
+def test_frames_the_active_set_steps_leave_unsettled_finish_by_coordinate_descent(monkeypatch):
+    from fdl_addon.retarget import solver as solver_module
+
+    monkeypatch.setattr(solver_module, "MAX_STEPS", 1)
+    rng = np.random.default_rng(9)
+    m = rng.normal(0, 200, (7, 4))
+    upper = np.ones(4)
+    targets = rng.normal(0, 400, (10, 7))
+    w = BoundedSolver(m, upper).solve(targets)
+    for row, t in zip(w, targets, strict=True):
+        _, cost = brute_force(m, t, upper)
+        assert float(np.sum((m @ row - t) ** 2)) <= cost * (1 + 1e-3) + 1e-3

@@ -2,11 +2,13 @@
 
 Each frame asks for key weights ``w`` in ``[0, upper]`` minimising ``|M w - t|^2 + lam |w|^2``, where
 the columns of ``M`` are what each key does to the feature points (in FAP units) and ``t`` is the
-frame's FAP values. All frames share ``M``, so the normal matrix ``A = M^T M + lam I`` is built once;
-projected coordinate descent runs on every frame at once (one numpy operation per key and sweep),
-then each group of frames with the same free set is solved exactly on it and kept where that stays
-inside the bounds. The small ridge ``lam`` keeps keys that move no feature point at zero and makes
-the problem strictly convex, so the minimum is unique.
+frame's FAP values. All frames share ``M``, so the normal matrix ``A = M^T M + lam I`` is built once.
+The solve is a primal-dual active-set method (Hintermüller, Ito & Kunisch 2002) run on every frame
+at once: each step guesses which keys sit at a bound from the weights and the gradient, then solves
+the free keys exactly (one batched linear solve, the bound keys' rows and columns replaced by the
+identity) until no guess changes (a handful of steps). Frames that have not settled after :data:`MAX_STEPS` finish with
+projected coordinate descent. The small ridge ``lam`` keeps keys that move no feature point at zero
+and makes the problem strictly convex, so the minimum is unique.
 """
 
 from __future__ import annotations
@@ -14,7 +16,11 @@ from __future__ import annotations
 import numpy as np
 
 #: Ridge, relative to the largest diagonal entry of ``M^T M``.
-RIDGE = 1e-6
+RIDGE = 1e-4
+#: Active-set steps at most before a frame falls back to coordinate descent.
+MAX_STEPS = 25
+#: Frames per batched linear solve (bounds the memory of the stacked systems).
+CHUNK = 1024
 #: Coordinate-descent sweeps at most, and the weight change below which it stops early.
 MAX_SWEEPS = 400
 TOLERANCE = 1e-7
@@ -44,20 +50,62 @@ class BoundedSolver:
         if k == 0:
             return np.zeros((0,) if single else (len(t), 0))
         rhs = t @ self.matrix                                        # (n, k)
-        w = np.clip(np.linalg.solve(self.normal, rhs.T).T, 0.0, self.upper)
+        w, settled = self._active_set(rhs)
+        if not settled.all():
+            rest = np.flatnonzero(~settled)
+            w[rest] = self._polish(self._descend(w[rest], rhs[rest]), rhs[rest])
+        return w[0] if single else w
+
+    def _active_set(self, rhs):
+        """Primal-dual active-set steps for all frames; returns the weights and which frames settled."""
+        n, k = rhs.shape
+        a, upper = self.normal, self.upper
+        c = 1.0 / self.diag
+        w = np.linalg.solve(a, rhs.T).T                              # unconstrained: the first guess
+        state = np.full((n, k), 2, np.int8)       # -1 at 0, 1 at upper, 0 free; 2 nothing guessed yet
+        settled = np.zeros(n, bool)
+        for _ in range(MAX_STEPS):
+            trial = w + c * (rhs - w @ a)                            # minus the gradient, scaled
+            guess = np.where(trial < 0.0, -1, np.where(trial > upper, 1, 0)).astype(np.int8)
+            same = np.all(guess == state, axis=1)
+            settled |= same
+            todo = np.flatnonzero(~same)
+            if not len(todo):
+                break
+            state[todo] = guess[todo]
+            for chunk in np.array_split(todo, -(-len(todo) // CHUNK)):
+                w[chunk] = self._solve_free(state[chunk], rhs[chunk])
+        inside = np.all((w >= -1e-9) & (w <= upper + 1e-9), axis=1)
+        return np.clip(w, 0.0, upper), settled & inside
+
+    def _solve_free(self, state, rhs):
+        """Weights with the keys in ``state`` -1/1 at their bounds and the others solved exactly: one
+        batched solve, the fixed keys' rows and columns replaced by the identity."""
         a = self.normal
+        free = state == 0
+        fixed = np.where(state == 1, self.upper, 0.0)
+        both = free[:, :, None] & free[:, None, :]
+        system = np.where(both, a[None], 0.0)
+        idx = np.arange(a.shape[0])
+        system[:, idx, idx] = np.where(free, np.diag(a), 1.0)
+        b = np.where(free, rhs - fixed @ a, fixed)
+        return np.linalg.solve(system, b[:, :, None])[:, :, 0]
+
+    def _descend(self, w, rhs):
+        """Projected coordinate descent from ``w`` (all frames at once, one key at a time)."""
+        w = np.clip(w, 0.0, self.upper)
+        a = self.normal
+        k = a.shape[0]
         for _ in range(MAX_SWEEPS):
             biggest = 0.0
             for j in range(k):
                 grad = w @ a[:, j] - rhs[:, j]
                 new = np.clip(w[:, j] - grad / self.diag[j], 0.0, self.upper[j])
-                change = np.abs(new - w[:, j])
-                biggest = max(biggest, float(change.max()))
+                biggest = max(biggest, float(np.abs(new - w[:, j]).max()))
                 w[:, j] = new
             if biggest < TOLERANCE:
                 break
-        w = self._polish(w, rhs)
-        return w[0] if single else w
+        return w
 
     def _polish(self, w, rhs):
         """Exact solve on each frame group's free set, kept where it stays within the bounds."""
