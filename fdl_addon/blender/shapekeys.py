@@ -31,6 +31,7 @@ DESIGN = {
     43: (600, None), 44: (600, None), 45: (600, None), 46: (600, None),
     **{n: (500, None) for n in range(61, 69)},
     3: (1024, 0), 14: (400, 0), 15: (400, None),
+    **{n: (35000, None) for n in (23, 24, 25, 26)},
 }
 #: In-between keys per rotational key (closing lids and the jaw travel furthest).
 INBETWEENS = {"pos": 2, "neg": 1}
@@ -39,6 +40,11 @@ LIP_POINTS = {4: "2.2", 5: "2.3", 6: "2.4", 7: "2.5", 8: "2.6", 9: "2.7", 10: "2
               13: "2.5", 51: "8.1", 52: "8.2", 53: "8.3", 54: "8.4", 55: "8.5", 56: "8.6", 57: "8.7",
               58: "8.8", 59: "8.3", 60: "8.4"}
 LIDS = {19: ("L", True), 20: ("R", True), 21: ("L", False), 22: ("R", False)}
+#: Eyeball FAP -> (side, rotation axis in face coordinates) for eyes without bones: a key turns the
+#: eyeball part about its centre by :data:`EYEBALL_AU` (negative weights turn it the other way).
+EYEBALLS = {23: ("L", (0.0, 1.0, 0.0)), 24: ("R", (0.0, 1.0, 0.0)), 25: ("L", (1.0, 0.0, 0.0)),
+            26: ("R", (1.0, 0.0, 0.0))}
+EYEBALL_AU = 35000
 
 
 @dataclass
@@ -251,10 +257,38 @@ def generate(obj, armature=None, *, only=None, jaw: str = "auto",
         raise
 
 
+def _eyeball_key(obj, face, number, armature, bones, basis_local) -> str | None:
+    """The key turning one eyeball part (a reason instead when the head has an eye bone, or no
+    separate eyeball)."""
+    side, axis = EYEBALLS[number]
+    roles = rigmap.find_bones(armature, bones)
+    if ("eye." + side) in roles:
+        return "carried by the eye bone"
+    pupil = regions.EYES[side]["pupil"]
+    if pupil not in face.points:
+        return f"no feature point {rigmap.FP_PREFIX}{pupil}"
+    part = face.part_of(pupil)
+    if part.sum() > 0.2 * len(part) or part[face.members[regions.EYES[side]["upper"]]].any():
+        return "the eyeball is not a part of its own (give it an eye bone)"
+    centre = eye_centre(obj, face, side, armature, bones)
+    angle = np.where(part, EYEBALL_AU * faps.AU_RADIANS, 0.0)
+    _write_key(obj, rigmap.key_name(number), basis_local, rotate(face.co, centre, axis, angle) - face.co, -1.0)
+    return None
+
+
+def with_eyeball_angles(fmap: rigmap.FapMap) -> rigmap.FapMap:
+    """Give the generated eyeball keys their angle (they move no feature point to measure it by)."""
+    for number in EYEBALLS:
+        for target in fmap.targets.get(number, []):
+            if isinstance(target, rigmap.KeyChain) and target.names == [rigmap.key_name(number)]:
+                target.keys[0][1] = float(EYEBALL_AU)
+    return fmap
+
+
 def _drop_unmeasurable(obj, armature, bones, face, report: GenerateReport) -> None:
     """Measure every FAP's new keys; a FAP whose keys do not move its feature point as they should
     loses them and is listed as skipped with the reason."""
-    fmap = rigmap.build_map(obj, armature, bones)
+    fmap = with_eyeball_angles(rigmap.build_map(obj, armature, bones))
     groups, _ = calibrate.vertex_groups(obj, armature)
     blocks = obj.data.shape_keys.key_blocks
     made = set(report.created)
@@ -320,6 +354,13 @@ def _generate(obj, armature, only, jaw, bones) -> GenerateReport:
                         _write_key(obj, name, basis_local, delta, 0.0)
                         report.created.append(name)
                 continue
+            if number in EYEBALLS:
+                why = _eyeball_key(obj, face, number, armature, bones, basis_local)
+                if why:
+                    report.skipped[number] = why
+                else:
+                    report.created.append(rigmap.key_name(number))
+                continue
             if number in (3, 14, 15):
                 if jaw != "keys":
                     report.skipped[number] = "carried by the jaw bone"
@@ -352,7 +393,7 @@ def _generate(obj, armature, only, jaw, bones) -> GenerateReport:
         except rigmap.RigError as exc:
             report.skipped[number] = exc.message
     _drop_unmeasurable(obj, armature, bones, face, report)
-    fmap = rigmap.build_map(obj, armature, bones)
+    fmap = with_eyeball_angles(rigmap.build_map(obj, armature, bones))
     calibrate.calibrate(obj, armature, fmap)          # fills in every key's FAP value
     rigmap.store_map(obj, fmap)
     rigmap.write_text(obj, fmap)

@@ -102,9 +102,27 @@ def test_suzanne_sets_up_from_her_mesh_on_the_first_try():
     assert p["8.3"][0] > 0.05 and p["8.4"][0] < -0.05                  # the corners leave the midline
     # every FAP the generator knows is either made or listed with its reason
     made = {rigmap.parse_key_name(n)[0] for n in generated.created}
-    assert {3, 4, 5, 6, 7, 12, 13, 19, 20, 21, 22, 53, 54} <= made
+    assert {3, 4, 5, 6, 7, 12, 13, 19, 20, 21, 22, 23, 24, 25, 26, 53, 54} <= made
     assert made | set(generated.skipped) == set(shapekeys.DESIGN)
     assert "FAP 31" in generated.summary("Suzanne") and "no feature point FP_4.1" in generated.summary("Suzanne")
+
+
+def test_suzannes_eyes_turn_without_bones():
+    monkey = suzanne()
+    headsetup.setup_head(monkey)
+    bake.bake(stream_of([{}, {23: 20000, 24: 20000}, {25: -15000, 26: -15000}]), monkey)
+    groups = rigmap.feature_point_groups(monkey)
+    face = shapekeys.face_context(monkey)
+    rest, turned, raised = (evaluated_face_coords(monkey, f) for f in (1, 2, 3))
+    for side, pupil in (("L", "3.5"), ("R", "3.6")):
+        centre = shapekeys.eye_centre(monkey, face, side)
+        before = point_at(rest, groups, pupil) - centre
+        yawed = point_at(turned, groups, pupil) - centre
+        pitched = point_at(raised, groups, pupil) - centre
+        yaw = np.arctan2(yawed[0], yawed[2]) - np.arctan2(before[0], before[2])
+        pitch = np.arctan2(pitched[1], pitched[2]) - np.arctan2(before[1], before[2])
+        assert yaw == pytest.approx(0.2, rel=0.1)                 # AU are 1e-5 rad, toward +x
+        assert pitch == pytest.approx(0.15, rel=0.1)              # negative pitch looks up
 
 
 def test_a_misplaced_point_is_named_before_anything_is_generated():
