@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import bpy
 
-from . import rigmap, storyboard_ui
+from . import ops_setup, rigmap, storyboard_ui
 from .opsutil import head_of
 
 
@@ -71,6 +71,7 @@ class FDL_PT_rig(_FDLPanel, bpy.types.Panel):
         row.prop(s, "feature_point", text="")
         row.operator("fdl.mark_feature_point", icon="VERTEXSEL", text="Mark")
         layout.operator("fdl.generate_shape_keys", icon="SHAPEKEY_DATA")
+        ops_setup.draw(layout)
 
 
 class FDL_PT_storyboards(_FDLPanel, bpy.types.Panel):

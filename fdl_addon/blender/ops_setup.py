@@ -1,0 +1,147 @@
+"""Head Setup operators: set a head up in one click (from its ARKit/viseme/VRM keys, or from its mesh
+with proposed feature points), propose the points alone for the user to look at and move, and mark a
+point with its mirror image on the other side. The work is in :mod:`.headsetup`; this module only
+turns it into operators and one panel section (:func:`draw`).
+
+The plan's report (which FAPs the head's keys express, and how well) is written to the text block
+``<head>.fapreport.txt``; the FAP map, with the key conventions found, to ``<head>.fapmap.json``
+(both editable in Blender's Text Editor).
+"""
+
+from __future__ import annotations
+
+import bmesh
+import bpy
+
+from ..retarget import conventions, propose
+from . import headsetup, rigmap, shapekeys
+from .opsutil import FDLOperator, head_of, settings
+
+REPORT_SUFFIX = ".fapreport.txt"
+
+
+def _object_mode_head(context) -> str | None:
+    head = head_of(context)
+    if head is None:
+        return "Choose a head mesh (or make one active)"
+    if context.mode != "OBJECT":
+        return "Switch to Object Mode first"
+    return None
+
+
+def write_report(head, text: str):
+    name = head.name + REPORT_SUFFIX
+    block = bpy.data.texts.get(name) or bpy.data.texts.new(name)
+    block.clear()
+    block.write(text + "\n")
+    return block
+
+
+class FDL_OT_setup_head(FDLOperator, bpy.types.Operator):
+    """Set the head up in one go: from its ARKit, viseme, VRM or Rhubarb shape keys, or from its mesh
+    (feature points proposed where none are marked, checked, then FAP shape keys generated). A
+    failure leaves the head as it was"""
+
+    bl_idname = "fdl.setup_head"
+    bl_label = "Set Up Head"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def disabled_reason(cls, context):
+        return _object_mode_head(context)
+
+    def execute(self, context):
+        head = head_of(context)
+
+        def work():
+            report, generated = headsetup.setup_head(head, head.find_armature())
+            lines = [report.summary()]
+            if generated is not None:
+                lines.append(generated.summary(head.name))
+            if report.plan is not None:
+                lines.append(report.plan.report())
+            write_report(head, "\n".join(lines))
+            return f"{head.name}: " + "; ".join(lines[:2]) + f" (details in {head.name}{REPORT_SUFFIX})"
+        return self.guarded(work)
+
+
+class FDL_OT_propose_points(FDLOperator, bpy.types.Operator):
+    """Mark the feature points proposed from the head's shape keys or mesh (points already marked
+    are kept), to look at and move before setting up"""
+
+    bl_idname = "fdl.propose_points"
+    bl_label = "Propose Points"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def disabled_reason(cls, context):
+        return _object_mode_head(context)
+
+    def execute(self, context):
+        head = head_of(context)
+
+        def work():
+            keys = head.data.shape_keys
+            if keys is not None and "arkit" in conventions.detect(kb.name for kb in keys.key_blocks[1:]):
+                points, missing = headsetup.proposed_points(head)
+            else:
+                co = rigmap.local_to_face(rigmap.basis_coords(head))
+                points, missing = propose.from_mesh(co, shapekeys.components(head.data))
+            marked = {g.name for g in head.vertex_groups}
+            placed = [n for n in points if rigmap.FP_PREFIX + n not in marked]
+            for name in placed:
+                headsetup.mark(head, name, *points[name])
+            problems = propose.check(rigmap.feature_points(head))
+            text = f"proposed {len(placed)} feature point(s)"
+            if missing:
+                text += "; could not place " + ", ".join(f"FP_{p} ({why})" for p, why in sorted(missing.items()))
+            if problems:
+                self.report({"WARNING"}, "; ".join(problems))
+            return text
+        return self.guarded(work)
+
+
+class FDL_OT_mark_mirrored(FDLOperator, bpy.types.Operator):
+    """Mark the selected vertices as the chosen feature point and their mirror images (across the
+    head's X = 0 plane) as the other side's point"""
+
+    bl_idname = "fdl.mark_mirrored"
+    bl_label = "Mark Mirrored"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def disabled_reason(cls, context):
+        obj = context.edit_object
+        if obj is None or obj.type != "MESH":
+            return "Select vertices of a head mesh in Edit Mode"
+        if obj.data.total_vert_sel == 0:
+            return "Select the vertices that mark the feature point"
+        return None
+
+    def execute(self, context):
+        obj = context.edit_object
+        name = settings(context).feature_point
+
+        def work():
+            selected = [v.index for v in bmesh.from_edit_mesh(obj.data).verts if v.select]
+            bpy.ops.object.mode_set(mode="OBJECT")
+            try:
+                other = headsetup.mark_mirrored(obj, name, selected)
+            finally:
+                bpy.ops.object.mode_set(mode="EDIT")
+            mirrored = f" and {rigmap.FP_PREFIX}{other} at its mirror image" if other else " (on the midline)"
+            return f"{rigmap.FP_PREFIX}{name} marked by {len(selected)} vertex(es){mirrored}"
+        return self.guarded(work)
+
+
+def draw(layout) -> None:
+    """The Head Setup panel's one-click section."""
+    row = layout.row(align=True)
+    row.operator(FDL_OT_propose_points.bl_idname, icon="VIEWZOOM")
+    row.operator(FDL_OT_setup_head.bl_idname, icon="CHECKMARK")
+    layout.operator(FDL_OT_mark_mirrored.bl_idname, icon="MOD_MIRROR")
+
+
+classes = (FDL_OT_setup_head, FDL_OT_propose_points, FDL_OT_mark_mirrored)
+
+register, unregister = bpy.utils.register_classes_factory(classes)

@@ -1,0 +1,80 @@
+"""The Head Setup operators in Blender (real bpy, the add-on registered for the test): one click
+sets Suzanne up, Propose Points marks points to look at, Mark Mirrored marks both sides, and a
+failure is one error report that leaves the head as it was."""
+
+import bmesh
+import bpy
+import numpy as np
+import pytest
+
+import fdl_addon.blender as addon
+from fdl_addon.blender import ops_setup, rigmap
+
+
+@pytest.fixture
+def registered():
+    addon.register()
+    ops_setup.register()
+    yield
+    ops_setup.unregister()
+    addon.unregister()
+
+
+def suzanne():
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.mesh.primitive_monkey_add()
+    return bpy.context.active_object
+
+
+def test_set_up_head_in_one_click(registered):
+    monkey = suzanne()
+    assert bpy.ops.fdl.setup_head() == {"FINISHED"}
+    assert rigmap.has_map(monkey)
+    assert "FAP_3_open_jaw_pos" in monkey.data.shape_keys.key_blocks
+    report = bpy.data.texts[monkey.name + ops_setup.REPORT_SUFFIX].as_string()
+    assert "marked" in report and "skipped FAP" in report
+
+
+def test_propose_points_marks_them_and_keeps_the_ones_marked(registered):
+    monkey = suzanne()
+    co = rigmap.basis_coords(monkey)
+    chin = int(np.argmin(co[:, 2] - 10 * np.abs(co[:, 0])))     # some vertex, marked by hand
+    group = monkey.vertex_groups.new(name="FP_2.1")
+    group.add([chin], 1.0, "REPLACE")
+    assert bpy.ops.fdl.propose_points() == {"FINISHED"}
+    groups = rigmap.feature_point_groups(monkey)
+    assert groups["2.1"][0].tolist() == [chin]
+    assert {"3.1", "3.5", "8.3", "9.15"} <= set(groups)
+    assert monkey.data.shape_keys is None                         # nothing generated yet
+
+
+def test_mark_mirrored_in_edit_mode(registered):
+    monkey = suzanne()
+    co = rigmap.basis_coords(monkey)
+    left = int(np.argmax(co[:, 0]))
+    bpy.context.scene.fdl.feature_point = "10.1"
+    bpy.ops.object.mode_set(mode="EDIT")
+    bm = bmesh.from_edit_mesh(monkey.data)
+    for v in bm.verts:
+        v.select_set(False)
+    for f in bm.faces:
+        f.select_set(False)
+    bm.verts.ensure_lookup_table()
+    bm.verts[left].select_set(True)
+    bmesh.update_edit_mesh(monkey.data)
+    assert bpy.ops.fdl.mark_mirrored() == {"FINISHED"}
+    bpy.ops.object.mode_set(mode="OBJECT")
+    groups = rigmap.feature_point_groups(monkey)
+    assert groups["10.1"][0].tolist() == [left]
+    assert co[groups["10.2"][0][0]] == pytest.approx(co[left] * [-1, 1, 1], abs=1e-5)
+
+
+def test_a_failing_setup_is_one_error_and_changes_nothing(registered):
+    monkey = suzanne()
+    co = rigmap.basis_coords(monkey)
+    group = monkey.vertex_groups.new(name="FP_3.3")
+    group.add([int(np.argmax(co[:, 2]))], 1.0, "REPLACE")         # a lower lid on top of the head
+    with pytest.raises(RuntimeError) as info:
+        bpy.ops.fdl.setup_head()
+    assert "FP_3.3 (left lower lid) is not below" in str(info.value)
+    assert monkey.data.shape_keys is None and [g.name for g in monkey.vertex_groups] == ["FP_3.3"]
