@@ -1,10 +1,13 @@
-"""Render both bundled heads at rest, in joy, in surprise and on the open-jaw viseme "a".
+"""Render labelled contact sheets of the heads: at rest, in each of the 11 expressions and on each
+of the 14 visemes — the bundled heads, ICT FaceKit's ARKit-keyed face (set up from its own keys) and
+Blender's Suzanne (set up from her mesh).
 
-    python bench/render_heads.py [--out out/heads] [--engine workbench|cycles] [--size 320]
+    python bench/render_heads.py [--out out/heads] [--engine workbench|cycles] [--size 240]
+                                 [--heads round long ict suzanne]
 
 Poses come from the engine's own data (``expressions.json``, ``visemes.json``), are baked onto each
-rig as a four-frame FAP stream by the add-on's baker and rendered with a camera and lights added to
-the scene. Writes ``<head>_<pose>.png`` per image and, when Pillow is installed, ``sheet.png``.
+head as one FAP stream by the add-on's baker and rendered with a camera and lights added to the
+scene. Writes ``<head>_<pose>.png`` per image and ``<head>_sheet.png`` (labelled, with OpenCV).
 """
 
 from __future__ import annotations
@@ -21,28 +24,48 @@ sys.path.insert(0, str(ROOT))
 import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
-from fdl_addon.blender import bake, rigmap  # noqa: E402
-from fdl_addon.engine.fapdata import DATA_DIR, load_fapsets  # noqa: E402
+from fdl_addon.blender import bake, headsetup, rigmap  # noqa: E402
+from fdl_addon.engine.expressions import ExpressionDatabase  # noqa: E402
 from fdl_addon.engine.stream import FapStream  # noqa: E402
-from fdl_addon.engine.visemes import viseme_number, viseme_table  # noqa: E402
+from fdl_addon.engine.visemes import VISEME_NAMES, viseme_table  # noqa: E402
 
 RIG_FILES = {"round": "round_head.blend", "long": "long_head.blend"}
-POSES = ("rest", "joy", "surprise", "viseme_a")
+HEADS = ("round", "long", "ict", "suzanne")
+EXPRESSIONS = tuple(n for n in ExpressionDatabase.load().names() if n != "neutral")
+VISEMES = VISEME_NAMES[1:]
+POSES = ("rest", *EXPRESSIONS, *(f"viseme {v}" for v in VISEMES))
 
 
 def pose_stream() -> FapStream:
-    expressions = load_fapsets(DATA_DIR / "expressions.json", "expressions")
-    values = np.zeros((len(POSES), 68))
-    values[1] = expressions["joy"]
-    values[2] = expressions["surprise"]
-    values[3] = viseme_table()[viseme_number("a")]
+    db = ExpressionDatabase.load()
+    table = viseme_table()
+    rows = [np.zeros(68)] + [db.vector(n) for n in EXPRESSIONS] + [table[i + 1] for i in range(len(VISEMES))]
+    values = np.array(rows)
     return FapStream(values, np.ones_like(values, dtype=bool), 25.0, "poses")
+
+
+def load_head(which: str, rig_dir: Path):
+    """(mesh, armature) of a head, set up when it is not a bundled one."""
+    if which in RIG_FILES:
+        bpy.ops.wm.open_mainfile(filepath=str(rig_dir / RIG_FILES[which]), load_ui=False)
+        return rigmap.find_rig(None)
+    if which == "ict":
+        bpy.ops.wm.open_mainfile(filepath=str(rig_dir / "thirdparty" / "ict_face.blend"), load_ui=False)
+        mesh = bpy.data.objects["ICTFace"]
+        headsetup.setup_keyed_head(mesh)
+        return mesh, None
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.mesh.primitive_monkey_add()
+    mesh = bpy.context.active_object
+    headsetup.setup_head(mesh)
+    return mesh, None
 
 
 def stage(scene, mesh, engine: str, size: int, samples: int) -> None:
     """Camera framing the face, lights and render settings."""
     fp = rigmap.feature_points(mesh)
-    face_height = fp["4.3"][1] - fp["2.1"][1]          # chin to brow
+    brow = fp["4.3"][1] if "4.3" in fp else fp["3.5"][1] + 0.4 * (fp["3.5"][1] - fp["2.1"][1])
+    face_height = brow - fp["2.1"][1]                  # chin to brow
     frame_height = 2.3 * face_height
     centre_z = fp["2.1"][1] + 0.75 * face_height
     cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
@@ -93,8 +116,7 @@ def stage(scene, mesh, engine: str, size: int, samples: int) -> None:
 
 
 def render_rig(which: str, rig_dir: Path, out: Path, engine: str, size: int, samples: int) -> list[Path]:
-    bpy.ops.wm.open_mainfile(filepath=str(rig_dir / RIG_FILES[which]), load_ui=False)
-    mesh, armature = rigmap.find_rig(None)
+    mesh, armature = load_head(which, rig_dir)
     scene = bpy.context.scene
     report = bake.bake(pose_stream(), mesh, armature, scene=scene)
     for warning in report.warnings:
@@ -103,27 +125,28 @@ def render_rig(which: str, rig_dir: Path, out: Path, engine: str, size: int, sam
     written = []
     for i, pose in enumerate(POSES):
         scene.frame_set(report.frame_start + i)
-        path = out / f"{which}_{pose}.png"
+        path = out / f"{which}_{pose.replace(' ', '_')}.png"
         scene.render.filepath = str(path)
         bpy.ops.render.render(write_still=True)
         written.append(path)
     return written
 
 
-def contact_sheet(paths: list[Path], out: Path) -> Path | None:
-    try:
-        from PIL import Image
-    except ImportError:
-        return None
-    images = [Image.open(p) for p in paths]
-    w, h = images[0].size
-    cols = len(POSES)
+def contact_sheet(which: str, paths: list[Path], out: Path, cols: int = 7) -> Path:
+    """One labelled sheet per head (OpenCV: the project's own dependency)."""
+    import cv2
+
+    images = [cv2.imread(str(p)) for p in paths]
+    h, w = images[0].shape[:2]
     rows = (len(images) + cols - 1) // cols
-    sheet = Image.new("RGB", (cols * w, rows * h), "white")
-    for k, im in enumerate(images):
-        sheet.paste(im, ((k % cols) * w, (k // cols) * h))
-    path = out / "sheet.png"
-    sheet.save(path)
+    sheet = np.full((rows * h, cols * w, 3), 255, np.uint8)
+    for k, (im, pose) in enumerate(zip(images, POSES, strict=True)):
+        y, x = (k // cols) * h, (k % cols) * w
+        sheet[y:y + h, x:x + w] = im
+        cv2.putText(sheet, pose, (x + 6, y + 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
+    cv2.putText(sheet, which, (6, rows * h - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (255, 255, 255), 2, cv2.LINE_AA)
+    path = out / f"{which}_sheet.png"
+    cv2.imwrite(str(path), sheet)
     return path
 
 
@@ -131,19 +154,20 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "heads")
     parser.add_argument("--engine", choices=("workbench", "cycles"), default="workbench")
-    parser.add_argument("--size", type=int, default=320, help="image width in pixels")
+    parser.add_argument("--size", type=int, default=240, help="image width in pixels")
     parser.add_argument("--samples", type=int, default=16, help="Cycles samples")
-    parser.add_argument("--heads", nargs="+", choices=sorted(RIG_FILES), default=["round", "long"])
+    parser.add_argument("--heads", nargs="+", choices=HEADS, default=list(HEADS))
     parser.add_argument("--rig-dir", type=Path, default=ROOT / "rigs", help="where the .blend rigs are")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    paths = []
+    count, sheets = 0, []
     for which in args.heads:
-        paths += render_rig(which, args.rig_dir, args.out, args.engine, args.size, args.samples)
-    sheet = contact_sheet(paths, args.out)
-    print(f"rendered {len(paths)} images into {args.out} in {time.perf_counter() - start:.1f} s"
-          + (f"; contact sheet {sheet}" if sheet else ""))
+        paths = render_rig(which, args.rig_dir, args.out, args.engine, args.size, args.samples)
+        sheets.append(contact_sheet(which, paths, args.out))
+        count += len(paths)
+    print(f"rendered {count} images into {args.out} in {time.perf_counter() - start:.1f} s; "
+          f"contact sheets {', '.join(str(p) for p in sheets)}")
     return 0
 
 
