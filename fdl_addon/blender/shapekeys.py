@@ -19,6 +19,17 @@ from ..engine import faps
 from ..retarget import jaw as jaw_rotation
 from . import calibrate, regions, rigmap
 
+#: Eyeball FAP -> (side, rotation axis in face coordinates) for eyes without bones: a key turns the
+#: eyeball part about its centre by :data:`EYEBALL_AU` (negative weights turn it the other way).
+EYEBALLS = {23: ("L", (0.0, 1.0, 0.0)), 24: ("R", (0.0, 1.0, 0.0)), 25: ("L", (1.0, 0.0, 0.0)),
+            26: ("R", (1.0, 0.0, 0.0))}
+EYEBALL_AU = 35000
+#: Head FAP -> rotation axis (face coordinates) for heads without a head bone: a key turns the
+#: whole mesh about the bottom of the head by :data:`HEAD_AU`.
+HEAD_TURNS = {48: (1.0, 0.0, 0.0), 49: (0.0, 1.0, 0.0), 50: (0.0, 0.0, 1.0)}
+HEAD_AU = 25000
+#: The angle each generated rotation key carries (it moves no feature point to measure it by).
+KEY_ANGLES = {**{n: EYEBALL_AU for n in EYEBALLS}, **{n: HEAD_AU for n in HEAD_TURNS}}
 #: FAP -> (design magnitude of the positive key, of the negative key). ``None`` for the negative
 #: side means one key carries both signs; 0 means the FAP is unidirectional.
 DESIGN = {
@@ -31,7 +42,8 @@ DESIGN = {
     43: (600, None), 44: (600, None), 45: (600, None), 46: (600, None),
     **{n: (500, None) for n in range(61, 69)},
     3: (1024, 0), 14: (400, 0), 15: (400, None),
-    **{n: (35000, None) for n in (23, 24, 25, 26)},
+    **{n: (EYEBALL_AU, None) for n in (23, 24, 25, 26)},
+    **{n: (HEAD_AU, None) for n in (48, 49, 50)},
 }
 #: In-between keys per rotational key (closing lids and the jaw travel furthest).
 INBETWEENS = {"pos": 2, "neg": 1}
@@ -40,11 +52,6 @@ LIP_POINTS = {4: "2.2", 5: "2.3", 6: "2.4", 7: "2.5", 8: "2.6", 9: "2.7", 10: "2
               13: "2.5", 51: "8.1", 52: "8.2", 53: "8.3", 54: "8.4", 55: "8.5", 56: "8.6", 57: "8.7",
               58: "8.8", 59: "8.3", 60: "8.4"}
 LIDS = {19: ("L", True), 20: ("R", True), 21: ("L", False), 22: ("R", False)}
-#: Eyeball FAP -> (side, rotation axis in face coordinates) for eyes without bones: a key turns the
-#: eyeball part about its centre by :data:`EYEBALL_AU` (negative weights turn it the other way).
-EYEBALLS = {23: ("L", (0.0, 1.0, 0.0)), 24: ("R", (0.0, 1.0, 0.0)), 25: ("L", (1.0, 0.0, 0.0)),
-            26: ("R", (1.0, 0.0, 0.0))}
-EYEBALL_AU = 35000
 
 
 @dataclass
@@ -276,19 +283,34 @@ def _eyeball_key(obj, face, number, armature, bones, basis_local) -> str | None:
     return None
 
 
-def with_eyeball_angles(fmap: rigmap.FapMap) -> rigmap.FapMap:
-    """Give the generated eyeball keys their angle (they move no feature point to measure it by)."""
-    for number in EYEBALLS:
+def _head_key(obj, face, number, armature, bones, basis_local) -> str | None:
+    """The key turning the whole head about the bottom of its skull (a reason instead when the head
+    has a head bone)."""
+    if "head" in rigmap.find_bones(armature, bones):
+        return "carried by the head bone"
+    if "2.1" not in face.points:
+        return f"no feature point {rigmap.FP_PREFIX}2.1"
+    pivot = np.array([0.0, face.points["2.1"][1], face.co[:, 2].mean()])
+    angle = np.full(len(face.co), HEAD_AU * faps.AU_RADIANS)
+    _write_key(obj, rigmap.key_name(number), basis_local,
+               rotate(face.co, pivot, HEAD_TURNS[number], angle) - face.co, -1.0)
+    return None
+
+
+def with_key_angles(fmap: rigmap.FapMap) -> rigmap.FapMap:
+    """Give the generated rotation keys (eyeballs, head) their angle: they move no feature point to
+    measure it by."""
+    for number, angle in KEY_ANGLES.items():
         for target in fmap.targets.get(number, []):
             if isinstance(target, rigmap.KeyChain) and target.names == [rigmap.key_name(number)]:
-                target.keys[0][1] = float(EYEBALL_AU)
+                target.keys[0][1] = float(angle)
     return fmap
 
 
 def _drop_unmeasurable(obj, armature, bones, face, report: GenerateReport) -> None:
     """Measure every FAP's new keys; a FAP whose keys do not move its feature point as they should
     loses them and is listed as skipped with the reason."""
-    fmap = with_eyeball_angles(rigmap.build_map(obj, armature, bones))
+    fmap = with_key_angles(rigmap.build_map(obj, armature, bones))
     groups, _ = calibrate.vertex_groups(obj, armature)
     blocks = obj.data.shape_keys.key_blocks
     made = set(report.created)
@@ -354,8 +376,9 @@ def _generate(obj, armature, only, jaw, bones) -> GenerateReport:
                         _write_key(obj, name, basis_local, delta, 0.0)
                         report.created.append(name)
                 continue
-            if number in EYEBALLS:
-                why = _eyeball_key(obj, face, number, armature, bones, basis_local)
+            if number in EYEBALLS or number in HEAD_TURNS:
+                make = _eyeball_key if number in EYEBALLS else _head_key
+                why = make(obj, face, number, armature, bones, basis_local)
                 if why:
                     report.skipped[number] = why
                 else:
@@ -393,7 +416,7 @@ def _generate(obj, armature, only, jaw, bones) -> GenerateReport:
         except rigmap.RigError as exc:
             report.skipped[number] = exc.message
     _drop_unmeasurable(obj, armature, bones, face, report)
-    fmap = with_eyeball_angles(rigmap.build_map(obj, armature, bones))
+    fmap = with_key_angles(rigmap.build_map(obj, armature, bones))
     calibrate.calibrate(obj, armature, fmap)          # fills in every key's FAP value
     rigmap.store_map(obj, fmap)
     rigmap.write_text(obj, fmap)

@@ -102,9 +102,29 @@ def test_suzanne_sets_up_from_her_mesh_on_the_first_try():
     assert p["8.3"][0] > 0.05 and p["8.4"][0] < -0.05                  # the corners leave the midline
     # every FAP the generator knows is either made or listed with its reason
     made = {rigmap.parse_key_name(n)[0] for n in generated.created}
-    assert {3, 4, 5, 6, 7, 12, 13, 19, 20, 21, 22, 23, 24, 25, 26, 53, 54} <= made
+    assert {3, 4, 5, 6, 7, 12, 13, 19, 20, 21, 22, 23, 24, 25, 26, 48, 49, 50, 53, 54} <= made
     assert made | set(generated.skipped) == set(shapekeys.DESIGN)
     assert "FAP 31" in generated.summary("Suzanne") and "no feature point FP_4.1" in generated.summary("Suzanne")
+
+
+def test_suzannes_head_turns_without_bones():
+    monkey = suzanne()
+    headsetup.setup_head(monkey)
+    bake.bake(stream_of([{}, {49: 10000}, {48: 8000}]), monkey)
+    groups = rigmap.feature_point_groups(monkey)
+    rest, yawed, pitched = (evaluated_face_coords(monkey, f) for f in (1, 2, 3))
+
+    def across(c):                       # right pupil -> left pupil, turned by a yaw
+        v = point_at(c, groups, "3.5") - point_at(c, groups, "3.6")
+        return np.arctan2(-v[2], v[0])
+
+    def upward(c):                       # chin -> nose tip, turned by a pitch
+        v = point_at(c, groups, "9.3") - point_at(c, groups, "2.1")
+        return np.arctan2(v[2], v[1])
+
+    assert across(yawed) - across(rest) == pytest.approx(0.1, rel=0.1)       # AU are 1e-5 rad
+    assert upward(pitched) - upward(rest) == pytest.approx(0.08, rel=0.1)    # nodding down
+    assert (point_at(yawed, groups, "9.3") - point_at(rest, groups, "9.3"))[0] > 0   # toward her left
 
 
 def test_suzannes_eyes_turn_without_bones():

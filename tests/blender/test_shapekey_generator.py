@@ -82,7 +82,7 @@ def test_one_call_makes_a_neutral_head_animatable():
     after = {n: [k for k, _ in t.keys] for n, ts in rigmap.load_map(mesh).targets.items()
              for t in ts if isinstance(t, rigmap.KeyChain)}
     assert after == before
-    assert report.jaw == "bone" and set(report.skipped) == {3, 14, 15, 23, 24, 25, 26}
+    assert report.jaw == "bone" and set(report.skipped) == {3, 14, 15, 23, 24, 25, 26, 48, 49, 50}
     assert report.skipped[23] == "carried by the eye bone"
 
 
