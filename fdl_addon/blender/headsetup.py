@@ -1,6 +1,8 @@
-"""Head Setup for heads that already have shape keys of a known convention (ARKit, visemes, VRM,
-Rhubarb): propose the feature points from the keys' motion, mark them, map and calibrate — all or
-nothing, so a failure leaves the mesh as it was.
+"""Head Setup that works the first time. :func:`setup_head` takes any head: one with shape keys of a
+known convention (ARKit, visemes, VRM, Rhubarb) goes to :func:`setup_keyed_head` (feature points
+proposed from the keys' motion, marked, mapped and calibrated); any other gets its points proposed
+from its mesh, checked, and FAP shape keys generated. All or nothing, so a failure leaves the mesh
+as it was.
 
 :func:`setup_keyed_head` is what the Head Setup panel's *Set Up From Shape Keys* runs; its report
 lists the points it placed, those it could not (with the reason) and the head's plan report (which

@@ -8,9 +8,13 @@ the lip corners (8.3/8.4, 2.4/2.5) move most under ``mouthSmile``/``mouthStretch
 pupil (3.5/3.6) lies between the lids; the brows (4.x) rise under ``browInnerUp``/``browOuterUp``;
 the nose base (9.15) is the deepest midline point between the nose tip and the upper lip.
 
+A head without such keys shows them by its shape (:func:`from_mesh`: eyeballs as separate parts,
+the midline silhouette for nose, mouth and chin). :func:`check` says which marked point to move,
+and where, before anything is generated; :func:`mirror_vertex` serves mirrored marking.
+
 Everything works on face coordinates (+x the face's own left, +y up, +z toward the viewer).
-:func:`from_keys` returns ``{feature point: (vertex indices, weights)}`` and the list of points it
-could not place, with the reason.
+:func:`from_keys` and :func:`from_mesh` return ``{feature point: (vertex indices, weights)}`` and the
+points they could not place, with the reason.
 """
 
 from __future__ import annotations
