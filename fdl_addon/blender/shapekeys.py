@@ -17,6 +17,7 @@ import numpy as np
 
 from ..engine import faps
 from ..retarget import jaw as jaw_rotation
+from ..retarget import propose
 from . import calibrate, regions, rigmap
 
 #: Eyeball FAP -> (side, rotation axis in face coordinates) for eyes without bones: a key turns the
@@ -343,6 +344,9 @@ def _restore_keys(obj, before) -> None:
 
 
 def _generate(obj, armature, only, jaw, bones) -> GenerateReport:
+    problems = propose.check(rigmap.feature_points(obj))
+    if problems:                                  # a misplaced point, named with where it should go
+        raise rigmap.RigError(f"head {obj.name!r}: " + "; ".join(problems))
     face = face_context(obj)                      # raises RigError on missing FAPU points
     report = GenerateReport()
     roles = rigmap.find_bones(armature, bones)

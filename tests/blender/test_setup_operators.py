@@ -78,3 +78,18 @@ def test_a_failing_setup_is_one_error_and_changes_nothing(registered):
         bpy.ops.fdl.setup_head()
     assert "FP_3.3 (left lower lid) is not below" in str(info.value)
     assert monkey.data.shape_keys is None and [g.name for g in monkey.vertex_groups] == ["FP_3.3"]
+
+
+def test_generate_names_a_misplaced_point_and_writes_nothing(registered):
+    monkey = suzanne()
+    assert bpy.ops.fdl.propose_points() == {"FINISHED"}
+    co = rigmap.basis_coords(monkey)
+    group = monkey.vertex_groups["FP_8.3"]                            # the left mouth corner...
+    monkey.vertex_groups.remove(group)
+    group = monkey.vertex_groups.new(name="FP_8.3")
+    group.add([int(np.argmin(co[:, 0]))], 1.0, "REPLACE")               # ...put on her right
+    bpy.context.scene.fdl.head = monkey
+    with pytest.raises(RuntimeError) as info:
+        bpy.ops.fdl.generate_shape_keys()
+    assert "FP_8.3 (left mouth corner) is on the head's other side" in str(info.value)
+    assert monkey.data.shape_keys is None and rigmap.MAP_PROP not in monkey.keys()
