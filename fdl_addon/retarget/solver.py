@@ -5,8 +5,8 @@ the columns of ``M`` are what each key does to the feature points (in FAP units)
 frame's FAP values. All frames share ``M``, so the normal matrix ``A = M^T M + lam I`` is built once.
 The solve is a primal-dual active-set method (Hintermüller, Ito & Kunisch 2002) run on every frame
 at once: each step guesses which keys sit at a bound from the weights and the gradient, then solves
-the free keys exactly (one batched linear solve, the bound keys' rows and columns replaced by the
-identity) until no guess changes (a handful of steps). Frames that have not settled after :data:`MAX_STEPS` finish with
+the free keys exactly (batched linear solves on the free keys' rows and columns) until no guess
+changes (a handful of steps). Frames that have not settled after :data:`MAX_STEPS` finish with
 projected coordinate descent. The small ridge ``lam`` keeps keys that move no feature point at zero
 and makes the problem strictly convex, so the minimum is unique.
 """
@@ -79,17 +79,24 @@ class BoundedSolver:
         return np.clip(w, 0.0, upper), settled & inside
 
     def _solve_free(self, state, rhs):
-        """Weights with the keys in ``state`` -1/1 at their bounds and the others solved exactly: one
-        batched solve, the fixed keys' rows and columns replaced by the identity."""
+        """Weights with the keys in ``state`` -1/1 at their bounds and the others solved exactly:
+        one batched solve per number of free keys, on the gathered free rows and columns."""
         a = self.normal
         free = state == 0
-        fixed = np.where(state == 1, self.upper, 0.0)
-        both = free[:, :, None] & free[:, None, :]
-        system = np.where(both, a[None], 0.0)
-        idx = np.arange(a.shape[0])
-        system[:, idx, idx] = np.where(free, np.diag(a), 1.0)
-        b = np.where(free, rhs - fixed @ a, fixed)
-        return np.linalg.solve(system, b[:, :, None])[:, :, 0]
+        w = np.where(state == 1, self.upper, 0.0)
+        b = rhs - w @ a
+        counts = free.sum(axis=1)
+        for f in np.unique(counts):
+            if f == 0:
+                continue
+            rows = np.flatnonzero(counts == f)
+            idx = np.nonzero(free[rows])[1].reshape(len(rows), f)       # each row's free keys, in order
+            sub = a[idx[:, :, None], idx[:, None, :]]
+            x = np.linalg.solve(sub, np.take_along_axis(b[rows], idx, axis=1)[:, :, None])[:, :, 0]
+            part = w[rows]
+            np.put_along_axis(part, idx, x, axis=1)
+            w[rows] = part
+        return w
 
     def _descend(self, w, rhs):
         """Projected coordinate descent from ``w`` (all frames at once, one key at a time)."""
