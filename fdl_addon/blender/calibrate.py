@@ -113,7 +113,10 @@ def calibrate(mesh, armature, fmap: rigmap.FapMap, used: set[int] | None = None)
     groups, deform = vertex_groups(mesh, armature)
     points = rigmap.average_points(rigmap.local_to_face(rigmap.basis_coords(mesh)), groups)
     key_blocks = mesh.data.shape_keys.key_blocks if mesh.data.shape_keys else {}
-    solved = {n: (c, canon) for c, keys in fmap.keysets.items() for canon, n in keys.items() if n in key_blocks}
+    solved = {n: (c, canon) for c, keys in fmap.keysets.items() for canon, n in keys.items()}
+    absent = sorted(f"{n!r} ({c} {canon})" for n, (c, canon) in solved.items() if n not in key_blocks)
+    if absent:
+        raise RigError(f"rig {mesh.name!r} is missing shape key(s) {', '.join(absent)} named in its map's keysets")
     if fmap.targets or not solved or all(p in points for pair in rigmap.FAPU_POINTS.values() for p in pair):
         fapu = rigmap.compute_fapu(points, mesh.name)
     else:

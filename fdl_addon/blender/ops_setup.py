@@ -14,7 +14,7 @@ import bmesh
 import bpy
 
 from ..retarget import conventions, propose
-from . import headsetup, rigmap, shapekeys
+from . import calibrate, headsetup, rigmap, shapekeys
 from .opsutil import FDLOperator, head_of, settings
 
 REPORT_SUFFIX = ".fapreport.txt"
@@ -134,14 +134,61 @@ class FDL_OT_mark_mirrored(FDLOperator, bpy.types.Operator):
         return self.guarded(work)
 
 
-def draw(layout) -> None:
-    """The Head Setup panel's one-click section."""
+class FDL_OT_apply_map_text(FDLOperator, bpy.types.Operator):
+    """Use the edited text block <head>.fapmap.json as the head's FAP map (which keys and bones carry
+    which FAP, and the keys of other conventions); it is checked by calibrating the head, and a map
+    that does not fit leaves the old one in place"""
+
+    bl_idname = "fdl.apply_map_text"
+    bl_label = "Apply Edited Map"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def disabled_reason(cls, context):
+        head = head_of(context)
+        if head is None:
+            return "Choose a head mesh (or make one active)"
+        if bpy.data.texts.get(head.name + ".fapmap.json") is None:
+            return f"There is no text block {head.name}.fapmap.json to apply: set the head up first"
+        return None
+
+    def execute(self, context):
+        head = head_of(context)
+
+        def work():
+            old = head.get(rigmap.MAP_PROP)
+            fmap = rigmap.read_text(head, bpy.data.texts[head.name + ".fapmap.json"])
+            try:
+                plan = calibrate.calibrate(head, bpy.data.objects.get(fmap.armature), fmap)
+            except Exception:
+                if old is None:
+                    head.pop(rigmap.MAP_PROP, None)
+                else:
+                    head[rigmap.MAP_PROP] = old
+                raise
+            rigmap.store_map(head, fmap)
+            write_report(head, plan.report())
+            return f"{head.name}: the edited map carries {len(plan.faps)} FAPs"
+        return self.guarded(work)
+
+
+def draw(layout, context) -> None:
+    """The Head Setup panel's one-click section, and the key conventions the head's map uses."""
     row = layout.row(align=True)
     row.operator(FDL_OT_propose_points.bl_idname, icon="VIEWZOOM")
     row.operator(FDL_OT_setup_head.bl_idname, icon="CHECKMARK")
     layout.operator(FDL_OT_mark_mirrored.bl_idname, icon="MOD_MIRROR")
+    head = head_of(context)
+    if head is not None and rigmap.has_map(head):
+        try:
+            keysets = rigmap.load_map(head).keysets
+        except rigmap.RigError:
+            keysets = {}
+        for convention, keys in sorted(keysets.items()):
+            layout.label(text=f"{convention}: {len(keys)} keys (map in {head.name}.fapmap.json)", icon="SHAPEKEY_DATA")
+        layout.operator(FDL_OT_apply_map_text.bl_idname, icon="TEXT")
 
 
-classes = (FDL_OT_setup_head, FDL_OT_propose_points, FDL_OT_mark_mirrored)
+classes = (FDL_OT_setup_head, FDL_OT_propose_points, FDL_OT_mark_mirrored, FDL_OT_apply_map_text)
 
 register, unregister = bpy.utils.register_classes_factory(classes)

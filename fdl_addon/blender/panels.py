@@ -71,7 +71,7 @@ class FDL_PT_rig(_FDLPanel, bpy.types.Panel):
         row.prop(s, "feature_point", text="")
         row.operator("fdl.mark_feature_point", icon="VERTEXSEL", text="Mark")
         layout.operator("fdl.generate_shape_keys", icon="SHAPEKEY_DATA")
-        ops_setup.draw(layout)
+        ops_setup.draw(layout, context)
 
 
 class FDL_PT_storyboards(_FDLPanel, bpy.types.Panel):

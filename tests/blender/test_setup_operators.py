@@ -2,6 +2,9 @@
 sets Suzanne up, Propose Points marks points to look at, Mark Mirrored marks both sides, and a
 failure is one error report that leaves the head as it was."""
 
+import json
+from pathlib import Path
+
 import bmesh
 import bpy
 import numpy as np
@@ -9,6 +12,8 @@ import pytest
 
 import fdl_addon.blender as addon
 from fdl_addon.blender import ops_setup, rigmap
+
+ICT = Path(__file__).resolve().parents[2] / "rigs" / "thirdparty" / "ict_face.blend"
 
 
 @pytest.fixture
@@ -93,3 +98,23 @@ def test_generate_names_a_misplaced_point_and_writes_nothing(registered):
         bpy.ops.fdl.generate_shape_keys()
     assert "FP_8.3 (left mouth corner) is on the head's other side" in str(info.value)
     assert monkey.data.shape_keys is None and rigmap.MAP_PROP not in monkey.keys()
+
+
+def test_an_edited_map_is_applied_only_when_it_fits(registered):
+    bpy.ops.wm.open_mainfile(filepath=str(ICT), load_ui=False)
+    face = bpy.data.objects["ICTFace"]
+    bpy.context.view_layer.objects.active = face
+    assert bpy.ops.fdl.setup_head() == {"FINISHED"}
+    text = bpy.data.texts["ICTFace.fapmap.json"]
+    edited = json.loads(text.as_string())
+    edited["keysets"]["arkit"]["jawOpen"] = "no such key"          # a key the head does not have
+    text.clear()
+    text.write(json.dumps(edited))
+    with pytest.raises(RuntimeError, match="missing shape key.*'no such key' \\(arkit jawOpen\\)"):
+        bpy.ops.fdl.apply_map_text()                               # the map does not fit: kept as it was
+    assert rigmap.load_map(face).keysets["arkit"]["jawOpen"] == "jawOpen"
+    del edited["keysets"]["arkit"]["jawOpen"]                       # jawOpen no longer drives the jaw
+    text.clear()
+    text.write(json.dumps(edited))
+    assert bpy.ops.fdl.apply_map_text() == {"FINISHED"}
+    assert "jawOpen" not in rigmap.load_map(face).keysets["arkit"]
