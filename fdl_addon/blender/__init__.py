@@ -15,8 +15,8 @@ import bpy  # noqa: F401  (fails early and clearly outside Blender)
 #: Submodules with ``register()``/``unregister()``, in registration order (properties before the
 #: operators that use them, operators before the panels that draw them, a parent panel before its
 #: sub-panels).
-MODULES: list[str] = ["props", "head_items", "ops_scene", "ops_heads", "ops_storyboard", "ops_pursuit",
-                      "panels", "storyboard_ui", "cli_command"]
+MODULES: list[str] = ["props", "head_items", "ops_scene", "ops_setup", "ops_heads", "ops_storyboard",
+                      "ops_pursuit", "panels", "storyboard_ui", "cli_command"]
 
 _loaded: list = []
 

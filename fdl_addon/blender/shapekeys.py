@@ -16,8 +16,21 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..engine import faps
+from ..retarget import jaw as jaw_rotation
+from ..retarget import propose
 from . import calibrate, regions, rigmap
 
+#: Eyeball FAP -> (side, rotation axis in face coordinates) for eyes without bones: a key turns the
+#: eyeball part about its centre by :data:`EYEBALL_AU` (negative weights turn it the other way).
+EYEBALLS = {23: ("L", (0.0, 1.0, 0.0)), 24: ("R", (0.0, 1.0, 0.0)), 25: ("L", (1.0, 0.0, 0.0)),
+            26: ("R", (1.0, 0.0, 0.0))}
+EYEBALL_AU = 35000
+#: Head FAP -> rotation axis (face coordinates) for heads without a head bone: a key turns the
+#: whole mesh about the bottom of the head by :data:`HEAD_AU`.
+HEAD_TURNS = {48: (1.0, 0.0, 0.0), 49: (0.0, 1.0, 0.0), 50: (0.0, 0.0, 1.0)}
+HEAD_AU = 25000
+#: The angle each generated rotation key carries (it moves no feature point to measure it by).
+KEY_ANGLES = {**{n: EYEBALL_AU for n in EYEBALLS}, **{n: HEAD_AU for n in HEAD_TURNS}}
 #: FAP -> (design magnitude of the positive key, of the negative key). ``None`` for the negative
 #: side means one key carries both signs; 0 means the FAP is unidirectional.
 DESIGN = {
@@ -30,6 +43,8 @@ DESIGN = {
     43: (600, None), 44: (600, None), 45: (600, None), 46: (600, None),
     **{n: (500, None) for n in range(61, 69)},
     3: (1024, 0), 14: (400, 0), 15: (400, None),
+    **{n: (EYEBALL_AU, None) for n in (23, 24, 25, 26)},
+    **{n: (HEAD_AU, None) for n in (48, 49, 50)},
 }
 #: In-between keys per rotational key (closing lids and the jaw travel furthest).
 INBETWEENS = {"pos": 2, "neg": 1}
@@ -45,6 +60,16 @@ class GenerateReport:
     created: list[str] = field(default_factory=list)
     skipped: dict[int, str] = field(default_factory=dict)     # FAP -> why no key
     jaw: str = "none"                                         # 'bone', 'keys' or 'none'
+
+    def summary(self, head: str) -> str:
+        """One line: how many keys were made, then every skipped FAP with its reason (grouped)."""
+        text = f"created {len(self.created)} FAP shape keys on {head}"
+        if self.skipped:
+            why: dict[str, list[int]] = {}
+            for number, reason in sorted(self.skipped.items()):
+                why.setdefault(reason, []).append(number)
+            text += "; skipped " + "; ".join(f"FAP {', '.join(map(str, ns))}: {reason}" for reason, ns in why.items())
+        return text
 
 
 def components(mesh) -> np.ndarray:
@@ -98,8 +123,20 @@ def eye_centre(obj, face: regions.Face, side: str, armature=None, bones=None) ->
     pupil = face.points[e["pupil"]]
     part = face.part_of(e["pupil"])
     if not part[face.members[e["upper"]]].any() and part.sum() < 0.2 * len(part):
-        return face.co[part].mean(axis=0)
+        return sphere_centre(face.co[part])
     return pupil - np.array([0.0, 0.0, 0.5 * face.fapu["IRISD0"] * 1.2])
+
+
+def sphere_centre(points: np.ndarray) -> np.ndarray:
+    """Centre of the sphere through ``points`` (least squares): an eyeball's centre even when the
+    part is only its front dome, as on Suzanne."""
+    a = np.hstack([2.0 * points, np.ones((len(points), 1))])
+    b = (points * points).sum(axis=1)
+    solution, *_ = np.linalg.lstsq(a, b, rcond=None)
+    centre = solution[:3]
+    mean = points.mean(axis=0)
+    # a flat disc fits no sphere: fall back to the middle of the part
+    return centre if np.linalg.norm(centre - mean) < 2.0 * np.ptp(points, axis=0).max() else mean
 
 
 def jaw_pivot(obj, face: regions.Face, armature=None, bones=None) -> np.ndarray:
@@ -113,7 +150,9 @@ def jaw_pivot(obj, face: regions.Face, armature=None, bones=None) -> np.ndarray:
     if ears:
         middle = np.mean(ears, axis=0)
         return np.array([0.0, middle[1] - 0.15 * face.fapu["ENS0"], middle[2] + 0.25 * face.fapu["ES0"]])
-    return np.array([0.0, p["9.15"][1], p["2.1"][2] - 1.3 * face.fapu["MW0"]])
+    # behind the chin by about a mouth width, or an eye separation on a head with a small mouth
+    behind = 1.3 * max(face.fapu["MW0"], face.fapu["ES0"])
+    return np.array([0.0, p["9.15"][1], p["2.1"][2] - behind])
 
 
 def rotate(co, pivot, axis, angle):
@@ -179,11 +218,11 @@ def _rotation_chain(face, weight, number, magnitude, pivot, sign, steps):
     f = faps.fap(number)
     unit = rigmap.fapu_of(f, face.fapu)
     axis = np.array([1.0, 0.0, 0.0])
-    terms = calibrate.jaw_terms(face.points[f.feature_point], pivot, axis, _direction(number), 1.0)
-    lo, hi = calibrate.reach(terms)
+    terms = jaw_rotation.terms(face.points[f.feature_point], pivot, axis, _direction(number), 1.0)
+    lo, hi = jaw_rotation.reach(terms)
     # Stay well inside what the rotation can reach (a chin far below its joint mostly moves back).
     magnitude = min(magnitude, 0.8 * (hi if sign > 0 else -lo) / unit)
-    angle, beyond = calibrate.angle_for(np.array([sign * magnitude * unit]), terms)
+    angle, beyond = jaw_rotation.angle_for(np.array([sign * magnitude * unit]), terms)
     if beyond.any():
         raise rigmap.RigError(f"FAP {number}: cannot rotate {rigmap.FP_PREFIX}{f.feature_point} "
                               f"{magnitude} FAP units about the pivot")
@@ -209,7 +248,105 @@ def generate(obj, armature=None, *, only=None, jaw: str = "auto",
     ``only``: FAP numbers to generate (default all the rules know). ``jaw``: 'bone' to leave
     open_jaw/thrust_jaw/shift_jaw to the armature's jaw bone (it must deform the mesh through a
     vertex group of its name), 'keys' for shape keys, 'auto' for the bone when that is possible.
+    All or nothing: when anything fails, the keys made (and any replaced) and the map are put back
+    as they were before the RigError is raised.
     """
+    keys = obj.data.shape_keys
+    before = {kb.name: calibrate.key_coords(kb) for kb in keys.key_blocks} if keys is not None else None
+    saved_map = obj.get(rigmap.MAP_PROP)
+    try:
+        return _generate(obj, armature, only, jaw, bones)
+    except Exception:
+        _restore_keys(obj, before)
+        if saved_map is None:
+            obj.pop(rigmap.MAP_PROP, None)
+        else:
+            obj[rigmap.MAP_PROP] = saved_map
+        raise
+
+
+def _eyeball_key(obj, face, number, armature, bones, basis_local) -> str | None:
+    """The key turning one eyeball part (a reason instead when the head has an eye bone, or no
+    separate eyeball)."""
+    side, axis = EYEBALLS[number]
+    roles = rigmap.find_bones(armature, bones)
+    if ("eye." + side) in roles:
+        return "carried by the eye bone"
+    pupil = regions.EYES[side]["pupil"]
+    if pupil not in face.points:
+        return f"no feature point {rigmap.FP_PREFIX}{pupil}"
+    part = face.part_of(pupil)
+    if part.sum() > 0.2 * len(part) or part[face.members[regions.EYES[side]["upper"]]].any():
+        return "the eyeball is not a part of its own (give it an eye bone)"
+    centre = eye_centre(obj, face, side, armature, bones)
+    angle = np.where(part, EYEBALL_AU * faps.AU_RADIANS, 0.0)
+    _write_key(obj, rigmap.key_name(number), basis_local, rotate(face.co, centre, axis, angle) - face.co, -1.0)
+    return None
+
+
+def _head_key(obj, face, number, armature, bones, basis_local) -> str | None:
+    """The key turning the whole head about the bottom of its skull (a reason instead when the head
+    has a head bone)."""
+    if "head" in rigmap.find_bones(armature, bones):
+        return "carried by the head bone"
+    if "2.1" not in face.points:
+        return f"no feature point {rigmap.FP_PREFIX}2.1"
+    pivot = np.array([0.0, face.points["2.1"][1], face.co[:, 2].mean()])
+    angle = np.full(len(face.co), HEAD_AU * faps.AU_RADIANS)
+    _write_key(obj, rigmap.key_name(number), basis_local,
+               rotate(face.co, pivot, HEAD_TURNS[number], angle) - face.co, -1.0)
+    return None
+
+
+def with_key_angles(fmap: rigmap.FapMap) -> rigmap.FapMap:
+    """Give the generated rotation keys (eyeballs, head) their angle: they move no feature point to
+    measure it by."""
+    for number, angle in KEY_ANGLES.items():
+        for target in fmap.targets.get(number, []):
+            if isinstance(target, rigmap.KeyChain) and target.names == [rigmap.key_name(number)]:
+                target.keys[0][1] = float(angle)
+    return fmap
+
+
+def _drop_unmeasurable(obj, armature, bones, face, report: GenerateReport) -> None:
+    """Measure every FAP's new keys; a FAP whose keys do not move its feature point as they should
+    loses them and is listed as skipped with the reason."""
+    fmap = with_key_angles(rigmap.build_map(obj, armature, bones))
+    groups, _ = calibrate.vertex_groups(obj, armature)
+    blocks = obj.data.shape_keys.key_blocks
+    made = set(report.created)
+    for number, targets in sorted(fmap.targets.items()):
+        chains = [t for t in targets if isinstance(t, rigmap.KeyChain) and set(t.names) <= made]
+        try:
+            for chain in chains:
+                calibrate.measure_chain(obj, faps.fap(number), chain, groups, face.fapu, blocks)
+        except rigmap.RigError as exc:
+            for chain in chains:
+                for name in chain.names:
+                    obj.shape_key_remove(blocks[name])
+                    report.created.remove(name)
+            report.skipped[number] = exc.message
+
+
+def _restore_keys(obj, before) -> None:
+    """Remove the keys added since ``before`` (name -> coordinates) and put back replaced ones."""
+    keys = obj.data.shape_keys
+    if keys is None:
+        return
+    if before is None:
+        obj.shape_key_clear()
+        return
+    for kb in list(keys.key_blocks):
+        if kb.name not in before:
+            obj.shape_key_remove(kb)
+        else:
+            kb.data.foreach_set("co", before[kb.name].astype(np.float32).ravel())
+
+
+def _generate(obj, armature, only, jaw, bones) -> GenerateReport:
+    problems = propose.check(rigmap.feature_points(obj))
+    if problems:                                  # a misplaced point, named with where it should go
+        raise rigmap.RigError(f"head {obj.name!r}: " + "; ".join(problems))
     face = face_context(obj)                      # raises RigError on missing FAPU points
     report = GenerateReport()
     roles = rigmap.find_bones(armature, bones)
@@ -243,6 +380,14 @@ def generate(obj, armature=None, *, only=None, jaw: str = "auto",
                         _write_key(obj, name, basis_local, delta, 0.0)
                         report.created.append(name)
                 continue
+            if number in EYEBALLS or number in HEAD_TURNS:
+                make = _eyeball_key if number in EYEBALLS else _head_key
+                why = make(obj, face, number, armature, bones, basis_local)
+                if why:
+                    report.skipped[number] = why
+                else:
+                    report.created.append(rigmap.key_name(number))
+                continue
             if number in (3, 14, 15):
                 if jaw != "keys":
                     report.skipped[number] = "carried by the jaw bone"
@@ -274,7 +419,8 @@ def generate(obj, armature=None, *, only=None, jaw: str = "auto",
             report.created.append(name)
         except rigmap.RigError as exc:
             report.skipped[number] = exc.message
-    fmap = rigmap.build_map(obj, armature, bones)
+    _drop_unmeasurable(obj, armature, bones, face, report)
+    fmap = with_key_angles(rigmap.build_map(obj, armature, bones))
     calibrate.calibrate(obj, armature, fmap)          # fills in every key's FAP value
     rigmap.store_map(obj, fmap)
     rigmap.write_text(obj, fmap)
