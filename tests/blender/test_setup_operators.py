@@ -19,9 +19,7 @@ ICT = Path(__file__).resolve().parents[2] / "rigs" / "thirdparty" / "ict_face.bl
 @pytest.fixture
 def registered():
     addon.register()
-    ops_setup.register()
     yield
-    ops_setup.unregister()
     addon.unregister()
 
 
