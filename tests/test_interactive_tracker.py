@@ -9,8 +9,9 @@ import pytest
 
 from fdl_addon.engine.errors import FDLInputError
 from fdl_addon.engine.interactive import synthetic
+from fdl_addon.engine.interactive.detectors import HaarDetector, YunetDetector
 from fdl_addon.engine.interactive.gaze import Face, GazePolicy, Observation, gaze_for, gaze_for_face
-from fdl_addon.engine.interactive.tracker import FaceDetector, FaceTracker, FrameSlot, Source, open_source
+from fdl_addon.engine.interactive.tracker import FaceTracker, FrameSlot, Source, open_source
 
 
 # -- gaze rules (§4 steps 1-4) -------------------------------------------------------------------
@@ -61,7 +62,10 @@ def test_policy_emits_pursuits_holds_in_the_dead_zone_and_returns_to_default():
     assert policy.update(_obs(0.5)) == []                        # lost briefly: hold
     assert policy.update(_obs(1.0)) == []
     back = policy.update(_obs(1.08))                             # 1 s after the last face
-    assert [e.behaviour for e in back] == ["default"] and not policy.following
+    # the hand-back: a glide to the centre (with the head), then the default model
+    assert [(e.behaviour, e.direction, e.magnitude, e.head) for e in back] == [
+        ("pursuit", "center", 0.0, True), ("default", None, None, False)]
+    assert not policy.following
     assert policy.update(_obs(2.0)) == []
     again = policy.update(_obs(2.04, 0.0, 0.6))
     assert [(e.behaviour, e.direction) for e in again] == [("pursuit", "down")]
@@ -125,13 +129,16 @@ def test_tracker_follows_the_known_path(path_video):
         assert all(o.face is None for o in seen[start:end]), stage
 
 
-def test_detector_reports_full_frame_pixels_after_downscaling():
+@pytest.mark.parametrize("detector", [YunetDetector(detect_width=320), HaarDetector(detect_width=320)],
+                         ids=["yunet", "haar"])
+def test_detectors_report_full_frame_pixels_after_downscaling(detector):
     photo = synthetic.face_photo(160)
     frame = synthetic.compose((-0.5, 0.4), (640, 480), photo)
-    face = FaceDetector(detect_width=320).largest(frame)
-    assert face is not None
-    cx, cy = face.centre
+    faces = detector.faces(frame)
+    assert len(faces) == 1
+    cx, cy = faces[0].centre
     assert abs(cx - 160) < 16 and abs(cy - 336) < 16          # (-0.5, 0.4) in a 640×480 frame
+    assert 70 < faces[0].w < 220               # the photo is 160 px wide, its face ~60 % of it
 
 
 def test_unopenable_sources_are_reported(tmp_path):

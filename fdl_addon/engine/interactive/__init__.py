@@ -3,7 +3,9 @@
 - :mod:`.streaming`: :class:`StreamingEngine`, facial actions in (eye/expression entries or FDL
   snippets) while it runs, FAP frames out, continuing from the current state.
 - :mod:`.gaze`: the paper's rules from a face's place in the image to a pursuit action.
-- :mod:`.tracker`: OpenCV Viola–Jones face tracking on worker threads (camera or video file).
+- :mod:`.detectors`: face detectors (OpenCV's YuNet, the default, and Viola–Jones).
+- :mod:`.targets`: faces tracked over frames, smoothed, and the one to follow chosen.
+- :mod:`.tracker`: face tracking on worker threads (camera or video file).
 - :mod:`.session`: :class:`FollowFaces` (tracker + engine, driven per tick) and :func:`pursuit_video`.
 - :mod:`.cli`: the ``pursuit`` command.
 
@@ -18,7 +20,9 @@ import importlib
 _EXPORTS = {
     "StreamingEngine": ".streaming", "FapFrame": ".streaming",
     "FollowFaces": ".session", "pursuit_video": ".session",
-    "FaceTracker": ".tracker", "FaceDetector": ".tracker", "open_source": ".tracker",
+    "FaceTracker": ".tracker", "open_source": ".tracker",
+    "make_detector": ".detectors", "YunetDetector": ".detectors", "HaarDetector": ".detectors",
+    "TargetTracker": ".targets",
     "GazePolicy": ".gaze", "gaze_for": ".gaze",
     "parse_snippet": ".snippets",
     "add_pursuit_parser": ".cli",

@@ -1,9 +1,10 @@
 """The ``pursuit`` command: follow the face in a video file and write the character's FAP stream.
 
-``python -m fdl_addon.engine pursuit VIDEO -o OUT.fap [--fps 25] [--mirrored] [--head]`` runs the
-same tracker and streaming engine as the live "Following Faces" session, over a file, and writes
-eyes, eyelids and head (and the idle motion around them) at the requested frame rate. The
-engine's dispatcher calls :func:`add_pursuit_parser` and prints any :class:`FDLInputError`.
+``python -m fdl_addon.engine pursuit VIDEO -o OUT.fap [--fps 25] [--mirrored] [--head]
+[--detector yunet|haar] [--target largest|nearest|central]`` runs the same tracker and streaming
+engine as the live "Following Faces" session, over a file, and writes eyes, eyelids and head (and
+the idle motion around them) at the requested frame rate. The engine's dispatcher calls
+:func:`add_pursuit_parser` and prints any :class:`FDLInputError`.
 """
 
 from __future__ import annotations
@@ -13,15 +14,17 @@ from pathlib import Path
 
 from ..errors import FDLInputError
 from ..fapfile import write_fap
+from .detectors import DEFAULT_DETECTOR, DETECTORS
+from .targets import TARGET_POLICIES
 
 
 def add_pursuit_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``pursuit`` on an ``argparse`` sub-parser collection."""
     parser = subparsers.add_parser(
         "pursuit", help="follow the face in a video with the eyes; write a .fap file",
-        description="Track the largest face in VIDEO (OpenCV Viola-Jones) and make the character's eyes "
-                    "follow it (the paper's 'Following Faces' case study). Frames are taken as raw "
-                    "camera images: a face on the image's left turns the eyes to the character's own left.")
+        description="Track the faces in VIDEO and make the character's eyes follow one of them (the paper's "
+                    "'Following Faces' case study). Frames are taken as raw camera images: a face on the "
+                    "image's left turns the eyes to the character's own left.")
     parser.add_argument("video", type=Path, help="video file to track (anything OpenCV can read)")
     parser.add_argument("-o", "--output", type=Path, required=True, help="the .fap file to write")
     parser.add_argument("--fps", type=float, default=25.0, help="frame rate of the output (default 25)")
@@ -29,6 +32,12 @@ def add_pursuit_parser(subparsers) -> argparse.ArgumentParser:
                         help="the video is mirrored left to right (a selfie preview)")
     parser.add_argument("--head", action="store_true", help="turn the head with the eyes")
     parser.add_argument("--seed", type=int, default=0, help="seed of blinks and idle motion (default 0)")
+    parser.add_argument("--detector", choices=DETECTORS, default=DEFAULT_DETECTOR,
+                        help=f"face detector: OpenCV's YuNet or the paper's Viola-Jones cascade "
+                             f"(default {DEFAULT_DETECTOR})")
+    parser.add_argument("--target", choices=TARGET_POLICIES, default=TARGET_POLICIES[0],
+                        help="which face to follow among several: the largest box, the nearest (tallest) "
+                             f"face or the most central one (default {TARGET_POLICIES[0]})")
     parser.set_defaults(func=run_pursuit)
     return parser
 
@@ -42,7 +51,8 @@ def run_pursuit(args: argparse.Namespace) -> int:
     out_dir = args.output.parent
     if str(out_dir) and not out_dir.is_dir():
         raise FDLInputError("the output folder does not exist", out_dir)
-    stream = pursuit_video(args.video, fps=args.fps, mirrored=args.mirrored, head=args.head, seed=args.seed)
+    stream = pursuit_video(args.video, fps=args.fps, mirrored=args.mirrored, head=args.head, seed=args.seed,
+                           detector=args.detector, target=args.target)
     write_fap(stream, args.output)
     print(f"{args.output}: {stream.n_frames} frames at {args.fps:g} fps from {args.video}")
     return 0

@@ -12,7 +12,8 @@ positive) and a face in the upper half turns them up. ``mirrored=True`` handles 
 already flipped left to right (a "selfie" preview).
 
 :class:`GazePolicy` turns a sequence of observations into ``EyeEntry("pursuit", ...)`` actions,
-holding the last gaze while the face is lost briefly and returning to default behaviour after.
+holding the last gaze while the face is lost briefly; after that the eyes (and head) glide back to
+the centre and hand over to the default behaviour.
 No OpenCV here: this module is plain arithmetic and is shared by the tracker and the tests.
 """
 
@@ -100,7 +101,7 @@ class Observation:
 
     time: float                     # seconds on the source's clock (media time for a file)
     index: int                      # frame number in the source
-    face: Face | None               # the largest face, or None
+    face: Face | None               # the target face seen in this frame (smoothed), or None
     gaze: Gaze | None               # its gaze, or None when no face was found
     arrival: float = 0.0            # time.perf_counter() when the frame was read
 
@@ -110,18 +111,20 @@ class GazePolicy:
 
     A pursuit is emitted when the direction changes or the magnitude moves by ``min_change``
     degrees or more. Inside the dead zone nothing is emitted, so the eyes hold. When no face has
-    been seen for ``lost_after`` seconds, one ``default`` entry hands the eyes back to the default
-    model; the next face found starts pursuing again.
+    been seen for ``lost_after`` seconds, the hand-back: a pursuit to the centre over
+    ``hand_back_frames`` (the eyes and a following head glide back instead of jumping), then the
+    default model; the next face found starts pursuing again.
     """
 
     def __init__(self, head: bool = False, pursuit_frames: int = 10, lost_after: float = 1.0,
                  min_change: float = 1.0, default_mode: str = "listening", default_p: float = 0.75,
-                 default_frames: int = 250):
+                 default_frames: int = 250, hand_back_frames: int = 20):
         self.head = head
         self.pursuit_frames = pursuit_frames
         self.lost_after = lost_after
         self.min_change = min_change
-        self.default_entry = EyeEntry("default", default_frames, mode=default_mode, params=(default_p,))
+        self.hand_back = (EyeEntry("pursuit", hand_back_frames, direction="center", magnitude=0.0, head=head),
+                          EyeEntry("default", default_frames, mode=default_mode, params=(default_p,)))
         self._last: tuple[str, float] | None = None    # last emitted (direction, magnitude)
         self._last_seen: float | None = None
         self._following = False
@@ -138,7 +141,7 @@ class GazePolicy:
             if self._following and lost_for >= self.lost_after:
                 self._following = False
                 self._last = None
-                return [self.default_entry]
+                return list(self.hand_back)
             return []
         self._last_seen = obs.time
         gaze = obs.gaze

@@ -19,33 +19,46 @@ import time
 
 from ..errors import FDLInputError
 from ..stream import FapStream
+from .detectors import DEFAULT_DETECTOR, HaarDetector, YunetDetector, make_detector
 from .gaze import GazePolicy, Observation
 from .streaming import FapFrame, StreamingEngine
-from .tracker import FaceDetector, FaceTracker, Source, open_source
+from .targets import TARGET_POLICIES, TargetTracker
+from .tracker import FaceTracker, Source, open_source
 
 #: Seconds a pursuit entry lasts (the paper's example: 50 frames at 25 fps). Its movement runs at
 #: the eye model's pursuit speed and is cut short by the next pursuit.
 PURSUIT_SECONDS = 2.0
+
+#: Seconds the eyes take to glide back to the centre when the face is lost, before the default gaze.
+HAND_BACK_SECONDS = 0.8
 
 
 class FollowFaces:
     """The character's eyes (and head with ``head=True``) follow the face in ``source``.
 
     ``source`` is a camera index, a video file path or an opened :class:`~.tracker.Source`
-    (``live=True`` runs it on the wall clock like a camera). The tracker's worker threads only submit
-    actions to the engine; everything else (``tick``) happens on the caller's thread.
+    (``live=True`` runs it on the wall clock like a camera). ``detector`` is a name from
+    :data:`~.detectors.DETECTORS` or a detector; ``target`` a policy from
+    :data:`~.targets.TARGET_POLICIES` (which face to follow among several). The tracker's worker
+    threads only submit actions to the engine; everything else (``tick``) happens on the caller's
+    thread.
     """
 
     def __init__(self, source: int | str | os.PathLike | Source = 0, fps: float = 25.0, *,
                  mirrored: bool = False, head: bool = False, seed: int = 0, record: bool = False,
-                 detector: FaceDetector | None = None, policy: GazePolicy | None = None):
+                 detector: str | HaarDetector | YunetDetector = DEFAULT_DETECTOR,
+                 target: str = TARGET_POLICIES[0], policy: GazePolicy | None = None):
+        if target not in TARGET_POLICIES:
+            raise FDLInputError(f"unknown target policy {target!r} (known: {', '.join(TARGET_POLICIES)})")
         self.source_spec = source
         self.fps = float(fps)
         self.mirrored = mirrored
         self.engine = StreamingEngine(self.fps, seed, record=record)
         pursuit_frames = max(1, round(PURSUIT_SECONDS * self.fps))
-        self.policy = policy or GazePolicy(head=head, pursuit_frames=pursuit_frames)
-        self.detector = detector
+        self.policy = policy or GazePolicy(head=head, pursuit_frames=pursuit_frames,
+                                           hand_back_frames=max(1, round(HAND_BACK_SECONDS * self.fps)))
+        self.detector = make_detector(detector) if isinstance(detector, str) else detector
+        self.target = target
         self.tracker: FaceTracker | None = None
         self._source: Source | None = None
         self._clock_start = 0.0
@@ -60,7 +73,7 @@ class FollowFaces:
             raise RuntimeError("this session has already been started")
         self._source = open_source(self.source_spec)
         self.tracker = FaceTracker(self._source, self._on_observation, mirrored=self.mirrored,
-                                   detector=self.detector or FaceDetector())
+                                   detector=self.detector, targets=TargetTracker(self.target))
         self._clock_start = time.perf_counter()
         self.tracker.start()
         return self
@@ -113,11 +126,13 @@ class FollowFaces:
 
 
 def pursuit_video(video: str | os.PathLike, fps: float = 25.0, *, mirrored: bool = False,
-                  head: bool = False, seed: int = 0) -> FapStream:
+                  head: bool = False, seed: int = 0, detector: str = DEFAULT_DETECTOR,
+                  target: str = TARGET_POLICIES[0]) -> FapStream:
     """Follow the face in a video file; the character's FAP stream at ``fps`` over its length."""
     if isinstance(video, int) or str(video).isdigit():
         raise FDLInputError("pursuit reads a video file; give its path, not a camera number")
-    session = FollowFaces(video, fps, mirrored=mirrored, head=head, seed=seed, record=True)
+    session = FollowFaces(video, fps, mirrored=mirrored, head=head, seed=seed, record=True,
+                          detector=detector, target=target)
     session.start()
     try:
         while not session.finished:

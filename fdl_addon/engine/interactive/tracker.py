@@ -1,12 +1,16 @@
-"""The face tracker: OpenCV's Viola–Jones detector on its own threads, over a camera or a video file.
+"""The face tracker: a face detector and the target tracker on their own threads, over a camera or
+a video file.
 
 A :class:`FaceTracker` runs two worker threads. The reader pulls frames from the source (a camera
-index or a video file, opened by :func:`open_source` through the same ``cv2.VideoCapture`` path)
-into a one-slot :class:`FrameSlot`; for a live camera a new frame replaces one the detector has not
-taken yet, so stale frames are dropped instead of queued. The detector thread takes the newest
-frame, finds the largest face with :class:`FaceDetector` and hands an
-:class:`~.gaze.Observation` to a callback. For a video file the reader waits for the detector
-instead, so every frame is seen and the result is deterministic.
+index or a video file, opened by :func:`open_source` through the same ``cv2.VideoCapture`` path),
+decodes them and scales them down for the detector (:meth:`prepare` of a detector from
+:mod:`.detectors`), into a one-slot :class:`FrameSlot`; for a live camera a new frame replaces one
+the detector has not taken yet, so stale frames are dropped instead of queued. The detector thread
+takes the newest frame, finds its faces, lets the :class:`~.targets.TargetTracker` pick the target
+(confirmed over a few frames, smoothed, kept among several people) and hands an
+:class:`~.gaze.Observation` to a callback. Decoding and detection thus run side by side on two
+cores. For a video file the reader waits for the detector instead, so every frame is seen and the
+result is deterministic.
 
 OpenCV is imported inside functions only: ``import fdl_addon.engine`` never needs ``cv2``.
 """
@@ -21,57 +25,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import FDLInputError
-from .gaze import Face, Observation, gaze_for_face
-
-CASCADE_FILE = "haarcascade_frontalface_default.xml"
-
-
-def _cv2():
-    try:
-        import cv2
-    except ImportError as exc:      # pragma: no cover - the dependency is declared
-        raise FDLInputError("face tracking needs OpenCV (opencv-contrib-python-headless)") from exc
-    return cv2
-
-
-class FaceDetector:
-    """The Haar cascade frontal face detector, tuned for speed on camera-sized frames.
-
-    Frames wider than ``detect_width`` pixels are scaled down before detection (faces a user
-    shows a webcam are large, so little is lost); boxes are reported in full-frame pixels. No
-    histogram equalisation: on plain backgrounds it costs more detections than it gains.
-    """
-
-    def __init__(self, scale_factor: float = 1.15, min_neighbors: int = 4, min_size: int = 30,
-                 detect_width: int = 320):
-        cv2 = _cv2()
-        path = os.path.join(cv2.data.haarcascades, CASCADE_FILE)
-        self._cascade = cv2.CascadeClassifier(path)
-        if self._cascade.empty():
-            raise FDLInputError("cannot load the OpenCV face cascade", path)
-        self.scale_factor = scale_factor
-        self.min_neighbors = min_neighbors
-        self.min_size = min_size
-        self.detect_width = detect_width
-
-    def faces(self, frame) -> list[Face]:
-        """Every face in a BGR or grey frame, in full-frame pixels."""
-        cv2 = _cv2()
-        grey = frame if frame.ndim == 2 else cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
-        scale = 1.0
-        if self.detect_width and grey.shape[1] > self.detect_width:
-            scale = grey.shape[1] / self.detect_width
-            size = (self.detect_width, int(round(grey.shape[0] / scale)))
-            grey = cv2.resize(grey, size, interpolation=cv2.INTER_AREA)
-        boxes = self._cascade.detectMultiScale(grey, scaleFactor=self.scale_factor,
-                                               minNeighbors=self.min_neighbors,
-                                               minSize=(self.min_size, self.min_size))
-        return [Face(x * scale, y * scale, w * scale, h * scale) for (x, y, w, h) in boxes]
-
-    def largest(self, frame) -> Face | None:
-        """The face closest to the camera (the largest box), or None."""
-        faces = self.faces(frame)
-        return max(faces, key=lambda f: f.w * f.h) if faces else None
+from .detectors import HaarDetector, YunetDetector, cv2_module, make_detector, opencv_quiet
+from .gaze import Observation, gaze_for_face
+from .targets import TargetTracker
 
 
 @dataclass
@@ -86,15 +42,8 @@ class Source:
 
 def _quiet_capture(cv2, what):
     """``cv2.VideoCapture(what)`` without OpenCV's own warnings on stderr (we report failures)."""
-    set_level = getattr(cv2, "setLogLevel", None)
-    old = cv2.getLogLevel() if set_level else None
-    if set_level:
-        set_level(0)
-    try:
+    with opencv_quiet():
         return cv2.VideoCapture(what)
-    finally:
-        if set_level:
-            set_level(old)
 
 
 def open_source(source: int | str | os.PathLike | Source) -> Source:
@@ -102,7 +51,7 @@ def open_source(source: int | str | os.PathLike | Source) -> Source:
     An already opened :class:`Source` is returned as it is."""
     if isinstance(source, Source):
         return source
-    cv2 = _cv2()
+    cv2 = cv2_module()
     if isinstance(source, int) or (isinstance(source, str) and source.isdigit()):
         index = int(source)
         capture = _quiet_capture(cv2, index)
@@ -171,16 +120,19 @@ class FrameSlot:
 class FaceTracker:
     """Reads a source on a worker thread, detects faces on another, calls ``on_observation``.
 
-    ``on_observation(obs)`` runs on the detector thread; the callback must be thread-safe (the
-    streaming engine's ``submit`` is). Errors on either thread are kept and re-raised by
-    :meth:`stop` / :meth:`join`.
+    ``detector`` defaults to :func:`~.detectors.make_detector` (YuNet), ``targets`` to a
+    :class:`~.targets.TargetTracker` following the largest face. ``on_observation(obs)`` runs on
+    the detector thread; the callback must be thread-safe (the streaming engine's ``submit`` is).
+    Errors on either thread are kept and re-raised by :meth:`stop` / :meth:`join`.
     """
 
     def __init__(self, source: int | str | os.PathLike | Source,
                  on_observation: Callable[[Observation], None], *, mirrored: bool = False,
-                 detector: FaceDetector | None = None, drop_stale: bool | None = None):
+                 detector: HaarDetector | YunetDetector | None = None, targets: TargetTracker | None = None,
+                 drop_stale: bool | None = None):
         self.source = open_source(source)
-        self.detector = detector or FaceDetector()
+        self.detector = detector or make_detector()
+        self.targets = targets or TargetTracker()
         self.on_observation = on_observation
         self.mirrored = mirrored
         self.drop_stale = self.source.live if drop_stale is None else drop_stale
@@ -224,7 +176,8 @@ class FaceTracker:
                 arrival = time.perf_counter()
                 # A camera is stamped by the wall clock, a file by its own timeline.
                 stamp = arrival - t0 if self.source.live else index / self.source.fps
-                if not self.slot.put((index, stamp, arrival, frame), replace=self.drop_stale):
+                item = (index, stamp, arrival, frame.shape[:2], self.detector.prepare(frame))
+                if not self.slot.put(item, replace=self.drop_stale):
                     break
                 self.frames_read = index = index + 1
         finally:
@@ -237,9 +190,9 @@ class FaceTracker:
                 return
             if item is None:
                 continue
-            index, stamp, arrival, frame = item
-            face = self.detector.largest(frame)
-            height, width = frame.shape[:2]
+            index, stamp, arrival, (height, width), prepared = item
+            faces = self.detector.faces(None, prepared)
+            face = self.targets.update(stamp, faces, width, height)
             gaze = gaze_for_face(face, width, height, self.mirrored) if face else None
             self.frames_detected += 1
             self.on_observation(Observation(stamp, index, face, gaze, arrival))
