@@ -1,18 +1,25 @@
-"""Benchmark of the "Following Faces" tracker: detector frames/s and frame-to-FAP latency.
+"""Benchmark of "Following Faces" on real footage: detection, ``pursuit`` on 1080p, the webcam path.
 
 Run from the repository root::
 
-    .venv/bin/python bench/tracker.py [--frames 150] [--detect-width 320]
+    .venv/bin/python bench/tracker.py [--seconds 10] [--webcam-frames 300]
 
-1. Detector throughput on 640×480 frames of a real face photograph moving along the test path
-   (scikit-image's astronaut portrait): the tuned settings, and full resolution for comparison.
-2. Latency on a live pipeline: a simulated 30 frames/s camera feeds the tracker threads (which
-   drop stale frames); each observation goes through the gaze rules into the streaming engine and
-   the FAP frame is produced at once. Latency = the frame's arrival (read from the camera) to its
-   FAP frame being ready. This excludes the consumer's own tick period (Blender's timer), which
-   adds up to one output frame of waiting on top.
+Every figure is printed for the new defaults beside the previous version, measured in the same
+run. "Previous" is the Viola–Jones cascade with the old settings (frames scaled to 320 px, 30 px
+smallest face) in the same tracker pipeline; "new" is YuNet at 640 px with the target tracker.
 
-Targets on the project's 2-core machine: at least 30 frames/s and at most 30 ms.
+1. Detection on the labelled frames of the real test videos (``tests/data/video/``, CC BY 2.0):
+   faces found of those a person sees (hand-checked boxes), false boxes, milliseconds per frame.
+2. ``pursuit`` on 1080p: the hikers video scaled up 3× and cropped to 1920×1080 (no public 1080p
+   clip with faces was at hand; the decoder and detector see a real 1080p frame size), written as
+   MPEG-4 to a temporary file. Real-time factor = video duration / processing time (≥ 1 keeps up).
+3. The webcam path: a simulated 60 frames/s camera at 640×480 (real frames of both videos) feeds the
+   tracker threads, which drop stale frames; each observation goes through the gaze rules into the
+   streaming engine and the FAP frame is produced at once. Frames/s = frames turned into FAP frames
+   per second; latency = the frame's arrival (read from the camera) to its FAP frame being ready.
+   Targets: ≥ 60 frames/s and a 95th percentile ≤ 20 ms.
+
+The machine's other load shows in every figure alike; compare the columns of one run.
 """
 
 from __future__ import annotations
@@ -20,38 +27,75 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "tests"))
 
-from fdl_addon.engine.interactive import synthetic  # noqa: E402
+import cv2  # noqa: E402
+from footage import read_frames, score_detector  # noqa: E402
+
+from fdl_addon.engine.interactive.detectors import HaarDetector, make_detector  # noqa: E402
 from fdl_addon.engine.interactive.gaze import GazePolicy  # noqa: E402
+from fdl_addon.engine.interactive.session import pursuit_video  # noqa: E402
 from fdl_addon.engine.interactive.streaming import StreamingEngine  # noqa: E402
-from fdl_addon.engine.interactive.tracker import FaceDetector, FaceTracker, Source  # noqa: E402
+from fdl_addon.engine.interactive.targets import TargetTracker  # noqa: E402
+from fdl_addon.engine.interactive.tracker import FaceTracker, Source  # noqa: E402
 
-SIZE = (640, 480)
-
-
-def path_frames(n: int) -> tuple[list, list]:
-    """``n`` frames of the test path (repeated as needed) and whether each shows the face."""
-    pairs = [(stage.start is not None, frame) for stage, frame in synthetic.frames(size=SIZE, face_width=160)]
-    pairs = (pairs * (n // len(pairs) + 1))[:n]
-    return [f for _, f in pairs], [has for has, _ in pairs]
+PREVIOUS = {"detect_width": 320, "min_size": 30}        # the Viola–Jones settings before YuNet
 
 
-def detector_rate(detector: FaceDetector, frames: list, truth: list) -> tuple[float, str]:
-    """Frames per second, and a note of faces found / false detections."""
-    detector.largest(frames[0])                 # warm-up
-    found = []
-    t0 = time.perf_counter()
-    for frame in frames:
-        found.append(detector.largest(frame) is not None)
-    rate = len(frames) / (time.perf_counter() - t0)
-    hits = sum(f and t for f, t in zip(found, truth, strict=True))
-    false = sum(f and not t for f, t in zip(found, truth, strict=True))
-    return rate, f"face found in {hits}/{sum(truth)} frames showing it, {false} false detections"
+def detectors() -> dict:
+    """name -> a fresh detector, in print order."""
+    return {"previous (haar 320)": HaarDetector(**PREVIOUS),
+            "haar 640": HaarDetector(),
+            "new (yunet 640)": make_detector()}
+
+
+def detection() -> None:
+    frames = read_frames("video_01.mp4", 30)
+    for name, detector in detectors().items():
+        score = score_detector(detector)
+        detector.faces(frames[0])
+        t0 = time.perf_counter()
+        for frame in frames:
+            detector.faces(frame)
+        ms = (time.perf_counter() - t0) * 1e3 / len(frames)
+        print(f"  {name:20s} {score}; {ms:.1f} ms per 640x480 frame")
+
+
+def hd_video(folder: Path, seconds: float) -> tuple[str, float]:
+    """The hikers video as 1920×1080 MPEG-4; its path and duration."""
+    capture = cv2.VideoCapture(str(REPO / "tests" / "data" / "video" / "video_02.mp4"))
+    fps = capture.get(cv2.CAP_PROP_FPS)
+    path = str(folder / "hikers_1080p.mp4")
+    writer = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*"mp4v"), fps, (1920, 1080))
+    n = 0
+    while n < seconds * fps:
+        ok, frame = capture.read()
+        if not ok:
+            break
+        big = cv2.resize(frame, (1920, 1440), interpolation=cv2.INTER_CUBIC)
+        writer.write(big[120:1200])
+        n += 1
+    writer.release()
+    capture.release()
+    return path, n / fps
+
+
+def pursuit_hd(seconds: float) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        path, duration = hd_video(Path(tmp), seconds)
+        for name, detector in (("previous (haar 320)", HaarDetector(**PREVIOUS)), ("new (yunet 640)", "yunet")):
+            t0 = time.perf_counter()
+            stream = pursuit_video(path, 25.0, detector=detector)
+            spent = time.perf_counter() - t0
+            print(f"  {name:20s} {duration:.1f} s of 1920x1080 video in {spent:.1f} s: "
+                  f"{duration / spent:.2f}x real time ({stream.n_frames} FAP frames)")
 
 
 class PacedCamera:
@@ -75,9 +119,9 @@ class PacedCamera:
         pass
 
 
-def pipeline_latency(frames: list, fps_in: float, fps_out: float, detector: FaceDetector):
-    """Latencies (ms) of every observed frame, and the frames dropped as stale."""
-    engine = StreamingEngine(fps=fps_out, seed=1)
+def webcam(frames: list, fps_in: float, detector) -> tuple[float, list[float], int]:
+    """Frames/s turned into FAP frames, their latencies (ms), frames dropped as stale."""
+    engine = StreamingEngine(fps=25.0, seed=1)
     policy = GazePolicy(head=True)
     latencies: list[float] = []
     lock = threading.Lock()
@@ -91,37 +135,38 @@ def pipeline_latency(frames: list, fps_in: float, fps_out: float, detector: Face
         latencies.append((time.perf_counter() - obs.arrival) * 1000.0)
 
     source = Source(PacedCamera(frames, fps_in), live=True, fps=fps_in, name="paced camera")
-    tracker = FaceTracker(source, on_observation, detector=detector).start()
-    tracker.join(60)
-    return latencies, tracker.dropped
+    t0 = time.perf_counter()
+    tracker = FaceTracker(source, on_observation, detector=detector, targets=TargetTracker()).start()
+    tracker.join(120)
+    return len(latencies) / (time.perf_counter() - t0), latencies, tracker.dropped
+
+
+def webcam_path(n: int) -> None:
+    frames = (read_frames("video_01.mp4") + read_frames("video_02.mp4", 240))
+    frames = (frames * (n // len(frames) + 1))[:n]
+    for name, detector in (("previous (haar 320)", HaarDetector(**PREVIOUS)), ("new (yunet 640)", make_detector())):
+        detector.faces(frames[0])
+        rate, latencies, dropped = webcam(frames, 60.0, detector)
+        latencies.sort()
+        p95 = latencies[int(0.95 * (len(latencies) - 1))]
+        ok = rate >= 58.0 and p95 <= 20.0           # 58: the paced camera's own rounding
+        print(f"  {name:20s} {rate:.1f} frames/s of 60 ({dropped} dropped as stale), latency median "
+              f"{statistics.median(latencies):.1f} ms, p95 {p95:.1f} ms, max {latencies[-1]:.1f} ms"
+              f" - targets {'met' if ok else 'NOT met'}")
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--frames", type=int, default=150)
-    parser.add_argument("--detect-width", type=int, default=320)
+    parser.add_argument("--seconds", type=float, default=10.0, help="seconds of 1080p video (default 10)")
+    parser.add_argument("--webcam-frames", type=int, default=300, help="frames of the webcam run (default 300)")
     args = parser.parse_args(argv)
-
-    frames, truth = path_frames(args.frames)
-    tuned = FaceDetector(detect_width=args.detect_width)
-    rate, note = detector_rate(tuned, frames, truth)
-    print(f"detector, {SIZE[0]}x{SIZE[1]} frames, detect width {args.detect_width}, scaleFactor "
-          f"{tuned.scale_factor}, minNeighbors {tuned.min_neighbors}, minSize {tuned.min_size}: "
-          f"{rate:.1f} frames/s ({note})")
-    few = max(10, args.frames // 3)
-    full_rate, full_note = detector_rate(FaceDetector(scale_factor=1.1, min_neighbors=5, detect_width=0),
-                                         frames[:few], truth[:few])
-    print(f"detector, full resolution, scaleFactor 1.1, minNeighbors 5 (OpenCV defaults): "
-          f"{full_rate:.1f} frames/s ({full_note})")
-
-    latencies, dropped = pipeline_latency(frames, 30.0, 25.0, tuned)
-    latencies.sort()
-    p95 = latencies[int(0.95 * (len(latencies) - 1))]
-    print(f"latency, 30 frames/s camera -> FAP frame at 25 fps, {len(latencies)} frames observed, "
-          f"{dropped} dropped as stale: median {statistics.median(latencies):.1f} ms, "
-          f"95th percentile {p95:.1f} ms, max {latencies[-1]:.1f} ms")
-    ok = rate >= 30.0 and statistics.median(latencies) <= 30.0
-    print("targets (>= 30 frames/s, <= 30 ms median latency):", "met" if ok else "NOT met")
+    print(f"OpenCV {cv2.__version__}, {cv2.getNumThreads()} threads")
+    print("1. detection on the labelled frames of the real test videos (640x480):")
+    detection()
+    print("2. pursuit on 1080p video (real-time factor, >= 1 keeps up):")
+    pursuit_hd(args.seconds)
+    print("3. webcam path, 640x480 at 60 frames/s (targets >= 60 frames/s, p95 <= 20 ms):")
+    webcam_path(args.webcam_frames)
     return 0
 
 

@@ -70,7 +70,9 @@ def test_the_gaze_holds_in_the_dead_zone_and_while_the_face_is_hidden(eyes_only)
     _, end = SPANS["hidden"]
     held = s.values[start + 12:end][:, [22, 24]] / DEG             # after the last pursuit settled
     assert np.ptp(held, axis=0).max() < 0.5
-    assert held[0, 0] < -1 and held[0, 1] > 1                      # still toward the last side seen
+    # still toward the last side seen: the face left the lower right for the centre, and the
+    # smoothed track last crossed the dead zone's edge below the centre
+    assert held[0, 1] > 1 and -5 < held[0, 0] <= 0.5
     hidden = _degrees(s, "hidden", 23)
     assert np.ptp(hidden) < 0.3
 

@@ -68,7 +68,62 @@ def _scaled(frame, detect_width: int):
     return cv2.resize(frame, size, interpolation=cv2.INTER_AREA), scale
 
 
-class HaarDetector:
+#: Side of the square patch a face is looked for in around its tracked place (pixels), and that
+#: side in face sizes: the face fills about 50 px of it, well inside what both detectors find.
+PATCH = 128
+PATCH_FACES = 2.5
+
+
+class _Detector:
+    """What both detectors share: scaling down, full scans and patch searches around known faces.
+
+    A subclass gives ``_convert(image)`` (to the colour format it reads) and ``_find(image)``
+    (boxes ``(x, y, w, h)`` in that image's pixels)."""
+
+    name = ""
+    detect_width = 640
+
+    def prepare(self, frame):
+        """The image this detector looks at (at most ``detect_width`` wide) and its scale back to
+        the frame: the part of the work a frame reader can do on its own thread."""
+        small, scale = _scaled(frame, self.detect_width)
+        return self._convert(small), scale
+
+    def faces(self, frame, prepared=None) -> list[Face]:
+        """Every face in a frame, in full-frame pixels (``prepared``: the frame's :meth:`prepare`,
+        when it is already done; ``frame`` is not needed then)."""
+        small, scale = prepared or self.prepare(frame)
+        return [Face(x * scale, y * scale, w * scale, h * scale) for x, y, w, h in self._find(small)]
+
+    def faces_around(self, prepared, places: list[Face]) -> list[Face]:
+        """The faces near ``places`` (boxes in full-frame pixels where faces are expected), each
+        looked for in a :data:`PATCH`-pixel square of :data:`PATCH_FACES` face sizes around it: a
+        fraction of a full scan's cost, and a small face is enlarged for the detector. Boxes found
+        twice (neighbouring places) are kept once."""
+        cv2 = cv2_module()
+        small, scale = prepared
+        found: list[Face] = []
+        for place in places:
+            cx, cy = place.centre
+            side = max(8.0, PATCH_FACES * max(place.w, place.h) / scale)
+            patch = cv2.getRectSubPix(small, (int(round(side)), int(round(side))), (cx / scale, cy / scale))
+            patch = cv2.resize(patch, (PATCH, PATCH), interpolation=cv2.INTER_LINEAR)
+            k = side / PATCH * scale                              # patch pixels -> frame pixels
+            x0, y0 = cx - side * scale / 2, cy - side * scale / 2
+            for x, y, w, h in self._find(patch):
+                face = Face(x0 + x * k, y0 + y * k, w * k, h * k)
+                if not any(_same(face, other) for other in found):
+                    found.append(face)
+        return found
+
+
+def _same(a: Face, b: Face) -> bool:
+    """Two boxes of one face: their centres within a third of the larger box."""
+    (ax, ay), (bx, by) = a.centre, b.centre
+    return abs(ax - bx) + abs(ay - by) < max(a.w, a.h, b.w, b.h) / 3
+
+
+class HaarDetector(_Detector):
     """The Haar cascade frontal face detector (Viola–Jones). Its window starts at 24 px, so at
     the default detect width of 640 it keeps faces down to 24/640 ≈ 4 % of the frame width. No
     histogram equalisation: on plain backgrounds it costs more false detections than it gains."""
@@ -87,31 +142,27 @@ class HaarDetector:
         self.min_size = min_size
         self.detect_width = detect_width
 
-    def prepare(self, frame):
-        """The image this detector looks at (grey, at most ``detect_width`` wide) and its scale
-        back to the frame: the part of :meth:`faces` a frame reader can do on its own thread."""
+    def _convert(self, image):
         cv2 = cv2_module()
-        small, scale = _scaled(frame, self.detect_width)
-        return (small if small.ndim == 2 else cv2.cvtColor(small, cv2.COLOR_BGR2GRAY)), scale
+        return image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
 
-    def faces(self, frame, prepared=None) -> list[Face]:
-        """Every face in a BGR or grey frame, in full-frame pixels (``prepared``: the frame's
-        :meth:`prepare`, when it is already done)."""
-        grey, scale = prepared or self.prepare(frame)
-        boxes = self._cascade.detectMultiScale(grey, scaleFactor=self.scale_factor,
+    def _find(self, image):
+        boxes = self._cascade.detectMultiScale(image, scaleFactor=self.scale_factor,
                                                minNeighbors=self.min_neighbors,
                                                minSize=(self.min_size, self.min_size))
-        return [Face(x * scale, y * scale, w * scale, h * scale) for (x, y, w, h) in boxes]
+        return [tuple(float(v) for v in b) for b in boxes]
 
 
-class YunetDetector:
+class YunetDetector(_Detector):
     """OpenCV's YuNet face detector (``cv2.FaceDetectorYN``). YuNet finds faces from about 10 px,
-    so the default detect width of 320 keeps faces down to about 3-4 % of the frame width.
-    ``score`` is the confidence a box needs (YuNet's own default is 0.9)."""
+    so the default detect width of 640 keeps faces down to about 2 % of the frame width (keep it a
+    multiple of 32: YuNet pads its input to one, and other widths find fewer faces). ``score`` is
+    the confidence a box needs (YuNet's own default, 0.9, misses small and turned faces; at 0.7 the
+    test videos show no false box)."""
 
     name = "yunet"
 
-    def __init__(self, score: float = 0.8, nms: float = 0.3, detect_width: int = 320,
+    def __init__(self, score: float = 0.7, nms: float = 0.3, detect_width: int = 640,
                  model: str | os.PathLike = YUNET_MODEL):
         cv2 = cv2_module()
         if not hasattr(cv2, "FaceDetectorYN"):
@@ -123,44 +174,31 @@ class YunetDetector:
         self.nms = nms
         self.detect_width = detect_width
         self._model = os.fspath(model)
-        self._size: tuple[int, int] | None = None
-        self._net = None
+        self._nets: dict[tuple[int, int], object] = {}      # one network per input size
 
-    def _detect(self, image):
+    def _convert(self, image):
+        cv2 = cv2_module()
+        return cv2.cvtColor(image, cv2.COLOR_GRAY2BGR) if image.ndim == 2 else image
+
+    def _find(self, image):
         cv2 = cv2_module()
         size = (image.shape[1], image.shape[0])
-        if self._net is not None:
-            if self._size != size:
-                self._net.setInputSize(size)
-                self._size = size
-            return self._net.detect(image)[1]
-        # The first call builds the network. OpenCV 5 warns on stderr then that its new graph
-        # engine ignores the (default) target: nothing to act on, so it is silenced.
-        with opencv_quiet():
-            try:
-                self._net = cv2.FaceDetectorYN.create(self._model, "", size, self.score, self.nms, 5000)
-                self._size = size
-                return self._net.detect(image)[1]
-            except cv2.error as exc:
-                self._net = None
-                raise FDLInputError(f"OpenCV cannot run the YuNet face model: {exc}", self._model) from exc
-
-    def prepare(self, frame):
-        """The image this detector looks at (BGR, at most ``detect_width`` wide) and its scale
-        back to the frame: the part of :meth:`faces` a frame reader can do on its own thread."""
-        cv2 = cv2_module()
-        small, scale = _scaled(frame, self.detect_width)
-        return (cv2.cvtColor(small, cv2.COLOR_GRAY2BGR) if small.ndim == 2 else small), scale
-
-    def faces(self, frame, prepared=None) -> list[Face]:
-        """Every face in a BGR (or grey) frame, in full-frame pixels (``prepared``: the frame's
-        :meth:`prepare`, when it is already done)."""
-        small, scale = prepared or self.prepare(frame)
-        found = self._detect(small)
-        if found is None:
-            return []
-        return [Face(float(x) * scale, float(y) * scale, float(w) * scale, float(h) * scale)
-                for x, y, w, h in found[:, :4]]
+        net = self._nets.get(size)
+        if net is None:
+            if len(self._nets) >= 4:                # a source changed size: start over
+                self._nets.clear()
+            # Building a network, OpenCV 5 warns on stderr that its new graph engine ignores the
+            # (default) target: nothing to act on, so it is silenced.
+            with opencv_quiet():
+                try:
+                    net = cv2.FaceDetectorYN.create(self._model, "", size, self.score, self.nms, 5000)
+                    found = net.detect(image)[1]
+                except cv2.error as exc:
+                    raise FDLInputError(f"OpenCV cannot run the YuNet face model: {exc}", self._model) from exc
+            self._nets[size] = net
+        else:
+            found = net.detect(image)[1]
+        return [] if found is None else [tuple(float(v) for v in row[:4]) for row in found]
 
 
 def make_detector(name: str = DEFAULT_DETECTOR, **options) -> HaarDetector | YunetDetector:

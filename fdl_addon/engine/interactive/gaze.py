@@ -104,13 +104,17 @@ class Observation:
     face: Face | None               # the target face seen in this frame (smoothed), or None
     gaze: Gaze | None               # its gaze, or None when no face was found
     arrival: float = 0.0            # time.perf_counter() when the frame was read
+    person: int | None = None       # which tracked face the target is (None: not tracked)
 
 
 class GazePolicy:
     """Observations in, eye actions out (§4 steps 1-4 plus what to do when the face goes away).
 
     A pursuit is emitted when the direction changes or the magnitude moves by ``min_change``
-    degrees or more. Inside the dead zone nothing is emitted, so the eyes hold. When no face has
+    degrees or more. Inside the dead zone nothing is emitted, so the eyes hold. When the target
+    becomes another person (``Observation.person`` changes), the eyes jump to them with a
+    ``lookTo`` saccade, as people do (a smooth pursuit follows a moving target; it does not cross
+    the room to a new one); inside the dead zone that saccade goes to the centre. When no face has
     been seen for ``lost_after`` seconds, the hand-back: a pursuit to the centre over
     ``hand_back_frames`` (the eyes and a following head glide back instead of jumping), then the
     default model; the next face found starts pursuing again.
@@ -128,6 +132,7 @@ class GazePolicy:
         self._last: tuple[str, float] | None = None    # last emitted (direction, magnitude)
         self._last_seen: float | None = None
         self._following = False
+        self._person: int | None = None
 
     @property
     def following(self) -> bool:
@@ -135,19 +140,25 @@ class GazePolicy:
         return self._following
 
     def update(self, obs: Observation) -> list[EyeEntry]:
-        """The actions (zero or one) caused by one observation."""
+        """The actions caused by one observation (none, one, or the two of the hand-back)."""
         if obs.gaze is None:
             lost_for = obs.time - self._last_seen if self._last_seen is not None else 0.0
             if self._following and lost_for >= self.lost_after:
                 self._following = False
-                self._last = None
+                self._last = self._person = None
                 return list(self.hand_back)
             return []
         self._last_seen = obs.time
         gaze = obs.gaze
+        magnitude = round(gaze.magnitude, 1)
+        if obs.person is not None and obs.person != self._person:
+            self._person = obs.person
+            self._last = (gaze.direction, magnitude)
+            self._following = True
+            return [EyeEntry("lookTo", self.pursuit_frames, direction=gaze.direction or "center",
+                             magnitude=magnitude if gaze.direction else 0.0, head=self.head)]
         if gaze.direction is None:
             return []
-        magnitude = round(gaze.magnitude, 1)
         if self._last is not None:
             direction, previous = self._last
             if direction == gaze.direction and abs(previous - magnitude) < self.min_change:

@@ -126,9 +126,11 @@ class FollowFaces:
 
 
 def pursuit_video(video: str | os.PathLike, fps: float = 25.0, *, mirrored: bool = False,
-                  head: bool = False, seed: int = 0, detector: str = DEFAULT_DETECTOR,
+                  head: bool = False, seed: int = 0,
+                  detector: str | HaarDetector | YunetDetector = DEFAULT_DETECTOR,
                   target: str = TARGET_POLICIES[0]) -> FapStream:
-    """Follow the face in a video file; the character's FAP stream at ``fps`` over its length."""
+    """Follow the faces in a video file; the character's FAP stream at ``fps`` over its length
+    (``detector`` and ``target`` as for :class:`FollowFaces`)."""
     if isinstance(video, int) or str(video).isdigit():
         raise FDLInputError("pursuit reads a video file; give its path, not a camera number")
     session = FollowFaces(video, fps, mirrored=mirrored, head=head, seed=seed, record=True,

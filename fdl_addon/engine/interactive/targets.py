@@ -135,6 +135,16 @@ class TargetTracker:
         self._aspect = 1.0                                      # frame height / width
 
     # -- per frame ---------------------------------------------------------------------------------
+    def expected(self, time: float, width: int) -> list[Face]:
+        """Where the tracked faces should be at ``time``, in pixels of a frame ``width`` wide (for
+        a detector that looks there only, between full scans)."""
+        places = []
+        for track in self.tracks:
+            px, py = track.predicted(time)
+            places.append(Face((px - track.w / 2) * width, (py - track.h / 2) * width,
+                               track.w * width, track.h * width))
+        return places
+
     def update(self, time: float, faces: list[Face], width: int, height: int) -> Face | None:
         """Take the faces detected in one frame (at ``time`` seconds); the target's smoothed box
         when the target was seen in this frame, else None."""

@@ -6,7 +6,9 @@ index or a video file, opened by :func:`open_source` through the same ``cv2.Vide
 decodes them and scales them down for the detector (:meth:`prepare` of a detector from
 :mod:`.detectors`), into a one-slot :class:`FrameSlot`; for a live camera a new frame replaces one
 the detector has not taken yet, so stale frames are dropped instead of queued. The detector thread
-takes the newest frame, finds its faces, lets the :class:`~.targets.TargetTracker` pick the target
+takes the newest frame, finds its faces (a full scan every ``scan_every`` frames and whenever no
+face is tracked; in between only around the tracked faces, which costs a fraction of a scan and
+lets a camera run at 60 frames/s), lets the :class:`~.targets.TargetTracker` pick the target
 (confirmed over a few frames, smoothed, kept among several people) and hands an
 :class:`~.gaze.Observation` to a callback. Decoding and detection thus run side by side on two
 cores. For a video file the reader waits for the detector instead, so every frame is seen and the
@@ -129,8 +131,9 @@ class FaceTracker:
     def __init__(self, source: int | str | os.PathLike | Source,
                  on_observation: Callable[[Observation], None], *, mirrored: bool = False,
                  detector: HaarDetector | YunetDetector | None = None, targets: TargetTracker | None = None,
-                 drop_stale: bool | None = None):
+                 drop_stale: bool | None = None, scan_every: int = 3):
         self.source = open_source(source)
+        self.scan_every = max(1, scan_every)
         self.detector = detector or make_detector()
         self.targets = targets or TargetTracker()
         self.on_observation = on_observation
@@ -191,11 +194,16 @@ class FaceTracker:
             if item is None:
                 continue
             index, stamp, arrival, (height, width), prepared = item
-            faces = self.detector.faces(None, prepared)
+            places = self.targets.expected(stamp, width)
+            if not places or self.frames_detected % self.scan_every == 0:
+                faces = self.detector.faces(None, prepared)
+            else:
+                faces = self.detector.faces_around(prepared, places)
             face = self.targets.update(stamp, faces, width, height)
             gaze = gaze_for_face(face, width, height, self.mirrored) if face else None
             self.frames_detected += 1
-            self.on_observation(Observation(stamp, index, face, gaze, arrival))
+            person = self.targets.target.ident if face is not None else None
+            self.on_observation(Observation(stamp, index, face, gaze, arrival, person))
 
     def join(self, timeout: float | None = None) -> None:
         """Wait for the source to run out (a video file), then release it."""
