@@ -173,13 +173,16 @@ class LiveRig:
 class FaceFollower:
     """A "Following Faces" session driving a rig: the per-tick logic of the operator.
 
-    ``source`` is a camera index or a video file path. Nothing is opened before :meth:`start`;
+    ``source`` is a camera index or a video file path; ``detector`` and ``target`` are the
+    session's (:class:`~fdl_addon.engine.interactive.session.FollowFaces`): which face detector,
+    and which face among several the eyes follow. Nothing is opened before :meth:`start`;
     :meth:`step` applies the session's newest frame, :meth:`stop` ends it and (with ``record``)
     bakes what was recorded.
     """
 
     def __init__(self, mesh, armature, source, *, fps: float = 25.0, mirrored: bool = False,
-                 head: bool = False, record: bool = False, seed: int = 0):
+                 head: bool = False, record: bool = False, seed: int = 0, detector: str = "yunet",
+                 target: str = "largest"):
         from ..engine.interactive.session import FollowFaces
 
         self.rig = LiveRig(mesh, armature, EYE_FAPS + (HEAD_FAPS if head else ()))
@@ -190,7 +193,8 @@ class FaceFollower:
         if head and not set(self.rig.faps) & set(HEAD_FAPS):
             self.warnings.append(f"rig {mesh.name!r} has no head bone (FAPs 48-50): only the eyes follow")
         self.record = record
-        self.session = FollowFaces(source, fps, mirrored=mirrored, head=head, seed=seed, record=record)
+        self.session = FollowFaces(source, fps, mirrored=mirrored, head=head, seed=seed, record=record,
+                                   detector=detector, target=target)
         self.applied = -1                  # index of the last frame applied
 
     def start(self) -> FaceFollower:

@@ -16,10 +16,20 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 
 from ..engine.errors import FDLInputError
+from ..engine.interactive.detectors import DEFAULT_DETECTOR, DETECTORS
+from ..engine.interactive.targets import TARGET_POLICIES
 from . import rigmap
-
-#: FAPs the eyes carry (lids follow the eyeballs' pitch, and blink) and those of a following head.
 from .live import FaceFollower
+
+_DETECTOR_TEXT = {
+    "yunet": ("YuNet", "OpenCV's DNN face detector: small, turned and profile faces (recommended)"),
+    "haar": ("Viola-Jones", "The paper's Haar cascade: frontal faces only, slower on large frames")}
+_TARGET_TEXT = {
+    "largest": ("Largest", "Follow the biggest face box"),
+    "nearest": ("Nearest", "Follow the face closest to the camera (the tallest face)"),
+    "central": ("Most Central", "Follow the face nearest the middle of the image")}
+_DETECTOR_ITEMS = [(name, *_DETECTOR_TEXT[name]) for name in DETECTORS]
+_TARGET_ITEMS = [(name, *_TARGET_TEXT[name]) for name in TARGET_POLICIES]
 
 
 # -- the operator --------------------------------------------------------------------------------------
@@ -59,6 +69,11 @@ class FDL_OT_follow_faces(bpy.types.Operator):
     mirrored: BoolProperty(name="Mirrored", default=False,
                            description="The images are mirrored (a selfie view): swap left and right")
     head: BoolProperty(name="Head Follow", default=False, description="Turn the head along with the eyes")
+    detector: EnumProperty(name="Detector", default=DEFAULT_DETECTOR, items=_DETECTOR_ITEMS,
+                           description="How faces are found in the images")
+    target: EnumProperty(name="Follow", default=TARGET_POLICIES[0], items=_TARGET_ITEMS,
+                         description="Which face the eyes follow when several people are in view "
+                                     "(the current one is kept until another is clearly better)")
     record: BoolProperty(name="Record", default=False,
                          description="Bake the motion into keyframes when following stops")
 
@@ -96,7 +111,8 @@ class FDL_OT_follow_faces(bpy.types.Operator):
             mesh, armature = rigmap.find_rig(chosen_head(context))
             follower = FaceFollower(mesh, armature, self._source(),
                                     fps=scene.render.fps / scene.render.fps_base, mirrored=self.mirrored,
-                                    head=self.head, record=self.record)
+                                    head=self.head, record=self.record, detector=self.detector,
+                                    target=self.target)
             made.append(follower.start())
         if not self._guarded(work):
             return False
@@ -120,7 +136,7 @@ class FDL_OT_follow_faces(bpy.types.Operator):
         if space is None or space.type != "FILE_BROWSER":          # the browser chooses the file
             layout.prop(self, "source")
             layout.prop(self, "camera" if self.source == "CAMERA" else "filepath")
-        for name in ("mirrored", "head", "record"):
+        for name in ("mirrored", "head", "detector", "target", "record"):
             layout.prop(self, name)
 
     def execute(self, context):

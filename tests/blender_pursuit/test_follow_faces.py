@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 
 import bpy
 import numpy as np
@@ -83,9 +84,10 @@ def test_live_eyes_follow_the_face_and_the_recording_bakes_what_was_shown(open_r
         return np.array(out)                # (samples, eye, xyz)
 
     left, up, downright = gazes("left"), gazes("up"), gazes("downright")
-    # raw image left -> the character's own left (+x); upper half -> up (+y)
-    assert np.all(left[..., 0] > 2 * SIN5) and np.all(np.abs(left[..., 1]) < SIN5)
-    assert np.all(up[..., 1] > 2 * SIN5) and np.all(np.abs(up[..., 0]) < SIN5)
+    # raw image left -> the character's own left (+x); upper half -> up (+y). YuNet's box sits on
+    # the photograph's face itself (FAPs of 10-12°, which this rig shows as 8-10°).
+    assert np.all(left[..., 0] > 1.5 * SIN5) and np.all(np.abs(left[..., 1]) < SIN5)
+    assert np.all(up[..., 1] > 1.5 * SIN5) and np.all(np.abs(up[..., 0]) < SIN5)
     assert np.all(downright[..., 0] < -SIN5) and np.all(downright[..., 1] < -SIN5)
     # the upper lids follow the eyes' pitch: raised looking up, lowered looking down
     lid = {st: np.median([live[i]["lids"][(19, "pos")] - live[i]["lids"][(19, "neg")]
@@ -130,7 +132,7 @@ def test_the_operator_plays_a_mirrored_video_with_head_follow_and_bakes_it(open_
         scene.frame_set(1 + i)
         turned.append([forward(mesh, armature, b)[0] for b in ("head", *EYES)])
     turned = np.array(turned)
-    assert np.all(turned[:, 1:] < -2 * SIN5)                      # eyes (with the head's turn)
+    assert np.all(turned[:, 1:] < -1.5 * SIN5)                    # eyes (with the head's turn)
     assert np.all(turned[:, 0] < 0)                                # the head turns along
 
 
@@ -213,3 +215,32 @@ def test_poll_says_why_it_cannot_run(open_rig):
     bpy.context.scene.collection.objects.link(plain)
     bpy.context.view_layer.objects.active = plain
     assert "Plain has no FAP map" in reason()
+
+
+@pytest.mark.parametrize("target", ["largest", "central"])
+def test_the_operator_follows_the_chosen_face_among_several_people(open_rig, target):
+    # Real footage: five people; the largest face is the woman on the left of the raw image, the
+    # most central one stands in the middle (inside the dead zone, so the eyes look ahead).
+    mesh, armature = open_rig("round")
+    video = str(Path(__file__).resolve().parents[1] / "data" / "video" / "video_01.mp4")
+    assert bpy.ops.fdl.follow_faces("INVOKE_DEFAULT", source="FILE", filepath=video, target=target,
+                                    record=True) == {"FINISHED"}
+    scene = bpy.context.scene
+    scene.frame_set(scene.frame_end)                 # 3 s in: the eyes have settled on the target
+    sideways = forward(mesh, armature, "eye.L")[0]
+    if target == "largest":
+        assert sideways > SIN5                       # the character's own left, toward her
+    else:
+        assert abs(sideways) < SIN5
+
+
+def test_the_detector_option_reaches_the_session(open_rig, video):
+    mesh, armature = open_rig("round")
+    follower = FaceFollower(mesh, armature, video, fps=25.0, detector="haar", target="nearest")
+    assert follower.session.detector.name == "haar" and follower.session.target == "nearest"
+    follower.start()
+    while not follower.finished:
+        follower.step()
+        time.sleep(0.002)
+    assert follower.applied == N_FRAMES - 1
+    assert follower.stop(bpy.context.scene) is None
