@@ -65,7 +65,9 @@ def _scaled(frame, detect_width: int):
         return frame, 1.0
     scale = width / detect_width
     size = (detect_width, max(1, int(round(height / scale))))
-    return cv2.resize(frame, size, interpolation=cv2.INTER_AREA), scale
+    # Bilinear, not INTER_AREA: on a 1080p frame it costs a third (the reader thread decodes too),
+    # and a face of 4 % of the width still spans about 26 px once scaled.
+    return cv2.resize(frame, size, interpolation=cv2.INTER_LINEAR), scale
 
 
 #: Side of the square patch a face is looked for in around its tracked place (pixels), and that
