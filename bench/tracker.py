@@ -19,12 +19,14 @@ smallest face) in the same tracker pipeline; "new" is YuNet at 640 px with the t
    per second; latency = the frame's arrival (read from the camera) to its FAP frame being ready.
    Targets: ≥ 60 frames/s and a 95th percentile ≤ 20 ms.
 
-The machine's other load shows in every figure alike; compare the columns of one run.
+The machine's other load shows in every figure alike (the load average is printed); compare the
+lines of one run, and the CPU figures (all threads of this process), which load changes least.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import tempfile
@@ -91,11 +93,12 @@ def pursuit_hd(seconds: float) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path, duration = hd_video(Path(tmp), seconds)
         for name, detector in (("previous (haar 320)", HaarDetector(**PREVIOUS)), ("new (yunet 640)", "yunet")):
-            t0 = time.perf_counter()
+            t0, cpu0 = time.perf_counter(), time.process_time()
             stream = pursuit_video(path, 25.0, detector=detector)
-            spent = time.perf_counter() - t0
+            spent, cpu = time.perf_counter() - t0, time.process_time() - cpu0
             print(f"  {name:20s} {duration:.1f} s of 1920x1080 video in {spent:.1f} s: "
-                  f"{duration / spent:.2f}x real time ({stream.n_frames} FAP frames)")
+                  f"{duration / spent:.2f}x real time ({stream.n_frames} FAP frames); CPU {cpu:.1f} s, "
+                  f"{cpu / duration:.2f} cores at real time")
 
 
 class PacedCamera:
@@ -120,7 +123,8 @@ class PacedCamera:
 
 
 def webcam(frames: list, fps_in: float, detector) -> tuple[float, list[float], int]:
-    """Frames/s turned into FAP frames, their latencies (ms), frames dropped as stale."""
+    """Frames/s turned into FAP frames, their latencies (ms), frames dropped as stale, CPU ms (all
+    threads) per frame turned into a FAP frame."""
     engine = StreamingEngine(fps=25.0, seed=1)
     policy = GazePolicy(head=True)
     latencies: list[float] = []
@@ -135,10 +139,11 @@ def webcam(frames: list, fps_in: float, detector) -> tuple[float, list[float], i
         latencies.append((time.perf_counter() - obs.arrival) * 1000.0)
 
     source = Source(PacedCamera(frames, fps_in), live=True, fps=fps_in, name="paced camera")
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     tracker = FaceTracker(source, on_observation, detector=detector, targets=TargetTracker()).start()
     tracker.join(120)
-    return len(latencies) / (time.perf_counter() - t0), latencies, tracker.dropped
+    rate = len(latencies) / (time.perf_counter() - t0)
+    return rate, latencies, tracker.dropped, (time.process_time() - cpu0) * 1e3 / max(1, len(latencies))
 
 
 def webcam_path(n: int) -> None:
@@ -146,13 +151,13 @@ def webcam_path(n: int) -> None:
     frames = (frames * (n // len(frames) + 1))[:n]
     for name, detector in (("previous (haar 320)", HaarDetector(**PREVIOUS)), ("new (yunet 640)", make_detector())):
         detector.faces(frames[0])
-        rate, latencies, dropped = webcam(frames, 60.0, detector)
+        rate, latencies, dropped, cpu_ms = webcam(frames, 60.0, detector)
         latencies.sort()
         p95 = latencies[int(0.95 * (len(latencies) - 1))]
         ok = rate >= 58.0 and p95 <= 20.0           # 58: the paced camera's own rounding
         print(f"  {name:20s} {rate:.1f} frames/s of 60 ({dropped} dropped as stale), latency median "
-              f"{statistics.median(latencies):.1f} ms, p95 {p95:.1f} ms, max {latencies[-1]:.1f} ms"
-              f" - targets {'met' if ok else 'NOT met'}")
+              f"{statistics.median(latencies):.1f} ms, p95 {p95:.1f} ms, max {latencies[-1]:.1f} ms; "
+              f"CPU {cpu_ms:.1f} ms per frame - targets {'met' if ok else 'NOT met'}")
 
 
 def main(argv=None) -> int:
@@ -160,13 +165,15 @@ def main(argv=None) -> int:
     parser.add_argument("--seconds", type=float, default=10.0, help="seconds of 1080p video (default 10)")
     parser.add_argument("--webcam-frames", type=int, default=300, help="frames of the webcam run (default 300)")
     args = parser.parse_args(argv)
-    print(f"OpenCV {cv2.__version__}, {cv2.getNumThreads()} threads")
+    print(f"OpenCV {cv2.__version__}, {cv2.getNumThreads()} threads, {os.cpu_count()} cores, "
+          f"load average {os.getloadavg()[0]:.1f} (other processes share the cores)")
     print("1. detection on the labelled frames of the real test videos (640x480):")
     detection()
     print("2. pursuit on 1080p video (real-time factor, >= 1 keeps up):")
     pursuit_hd(args.seconds)
     print("3. webcam path, 640x480 at 60 frames/s (targets >= 60 frames/s, p95 <= 20 ms):")
     webcam_path(args.webcam_frames)
+    print(f"load average at the end {os.getloadavg()[0]:.1f}")
     return 0
 
 

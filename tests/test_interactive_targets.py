@@ -64,13 +64,17 @@ def test_the_policies_pick_the_largest_the_tallest_or_the_most_central_face(poli
     assert out[-1].centre == pytest.approx(faces[expected].centre, abs=1)
 
 
-def test_a_lost_target_hands_over_to_the_other_face_after_keep_missing():
-    tracker = TargetTracker(keep_missing=0.5)
-    frames = [[box(160, 240, 80), box(480, 240, 50)]] * 10 + [[box(480, 240, 50)]] * 30
-    out = run(tracker, frames)
+def test_a_lost_target_is_held_alone_and_handed_over_when_someone_else_is_in_view():
+    alone = TargetTracker(keep_missing=0.5)
+    out = run(alone, [[box(160, 240, 80)]] * 10 + [[]] * 10 + [[box(165, 240, 80)]] * 3)
+    assert all(f is None for f in out[10:20])                          # unseen: the eyes hold ...
+    assert out[20] is not None and alone.target.ident == 1             # ... and it is the same face
+    crowd = TargetTracker(keep_missing=0.5, hand_over=0.1)
+    frames = [[box(160, 240, 80), box(480, 240, 50)]] * 10 + [[box(480, 240, 50)]] * 10
+    out = run(crowd, frames)
     assert out[9].centre[0] == pytest.approx(160, abs=1)
-    assert all(f is None for f in out[10:10 + 15])                     # held: it may come back
-    assert out[-1] is not None and out[-1].centre[0] == pytest.approx(480, abs=1)
+    assert out[10] is None and out[11] is None                         # a blink of a dropout: held
+    assert all(f is not None and f.centre[0] == pytest.approx(480, abs=1) for f in out[13:])
 
 
 def test_a_fast_face_keeps_its_track():

@@ -14,7 +14,8 @@ turns those boxes into one steady target:
 - **the target policy** for several people: ``largest`` (the biggest box), ``nearest`` (the
   tallest face: the closest to the camera, measured by the face height, which a turned head keeps),
   or ``central`` (nearest to the image centre). The current target is kept until another face is
-  clearly better (``SWITCH_MARGIN``) for ``switch_after`` seconds, or until it is lost.
+  clearly better (``SWITCH_MARGIN``) for ``switch_after`` seconds, or until it is lost: unseen for
+  ``hand_over`` seconds while another confirmed face is in view, or for ``keep_missing`` seconds.
 
 :meth:`TargetTracker.update` returns the target's smoothed box when the target was seen in that
 frame, otherwise None (the gaze policy then holds and, after a while, hands back to the default
@@ -120,13 +121,14 @@ class TargetTracker:
     """Tracks the faces of successive frames and picks the one the eyes follow (see the module)."""
 
     def __init__(self, policy: str = TARGET_POLICIES[0], *, confirm_frames: int = 3, keep_missing: float = 0.5,
-                 switch_after: float = 0.5, min_cutoff: float = 1.0, beta: float = 5.0):
+                 switch_after: float = 0.5, hand_over: float = 0.1, min_cutoff: float = 1.0, beta: float = 5.0):
         if policy not in TARGET_POLICIES:
             raise ValueError(f"unknown target policy {policy!r} (known: {', '.join(TARGET_POLICIES)})")
         self.policy = policy
         self.confirm_frames = confirm_frames
         self.keep_missing = keep_missing
         self.switch_after = switch_after
+        self.hand_over = hand_over
         self.min_cutoff, self.beta = min_cutoff, beta
         self.tracks: list[Track] = []
         self.target: Track | None = None
@@ -203,11 +205,14 @@ class TargetTracker:
 
     def _choose(self, time: float) -> None:
         candidates = [t for t in self.tracks if t.confirmed]
-        if self.target is not None and self.target not in self.tracks:
-            self.target = None                                  # lost for good
+        if self.target is not None and (self.target not in self.tracks or (
+                time - self.target.last_seen >= self.hand_over and any(t.seen_now for t in candidates))):
+            self.target = None                  # gone, or someone else is in view while it is unseen
         if not candidates:
             self._challenger = None
             return
+        if self.target is None:
+            candidates = [t for t in candidates if t.seen_now] or candidates
         best = max(candidates, key=self.score)
         if self.target is None:
             self.target, self._challenger = best, None
