@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -153,3 +154,17 @@ def test_bad_input_is_one_readable_error(tmp_path, video):
     with pytest.raises(FDLInputError, match="cannot open camera 97"):
         FollowFaces(97).start()
     assert not out.exists()
+
+
+@pytest.mark.parametrize("detector", ["yunet", "haar"])
+def test_the_target_option_picks_among_the_people_of_a_real_video(tmp_path, detector):
+    # Real footage (tests/data/video/video_01.mp4): the largest face is the woman on the image's
+    # left; the most central face stands in the middle, inside the dead zone.
+    video = str(Path(__file__).resolve().parent / "data" / "video" / "video_01.mp4")
+    yaws = {}
+    for target in ("largest", "central"):
+        out = tmp_path / f"{target}.fap"
+        assert _pursuit([video, "-o", str(out), "--detector", detector, "--target", target]) == 0
+        yaws[target] = read_fap(out).column(23)[-10:] / DEG
+    assert np.all(yaws["largest"] > 8)                   # toward her: the character's own left
+    assert np.all(np.abs(yaws["central"]) < 4)
