@@ -71,7 +71,7 @@ def _scaled(frame, detect_width: int):
 
 
 #: Side of the square patch a face is looked for in around its tracked place (pixels), and that
-#: side in face sizes: the face fills about 50 px of it, well inside what both detectors find.
+#: side in face sizes: the face fills about 38 px of it, well inside what both detectors find.
 PATCH = 96
 PATCH_FACES = 2.5
 

@@ -123,7 +123,8 @@ class FaceTracker:
     """Reads a source on a worker thread, detects faces on another, calls ``on_observation``.
 
     ``detector`` defaults to :func:`~.detectors.make_detector` (YuNet), ``targets`` to a
-    :class:`~.targets.TargetTracker` following the largest face. ``on_observation(obs)`` runs on
+    :class:`~.targets.TargetTracker` following the largest face; ``scan_every`` is how often the
+    whole frame is searched (in between, only around the tracked faces). ``on_observation(obs)`` runs on
     the detector thread; the callback must be thread-safe (the streaming engine's ``submit`` is).
     Errors on either thread are kept and re-raised by :meth:`stop` / :meth:`join`.
     """
