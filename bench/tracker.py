@@ -10,10 +10,13 @@ smallest face) in the same tracker pipeline; "new" is YuNet at 640 px with the t
 
 1. Detection on the labelled frames of the real test videos (``tests/data/video/``, CC BY 2.0):
    faces found of those a person sees (hand-checked boxes), false boxes, milliseconds per frame.
-2. ``pursuit`` on 1080p: the hikers video scaled up 3× and cropped to 1920×1080 (no public 1080p
+2. Following on the hikers video: of the labelled frames showing a face of at least 4 % of the
+   width, how many have the eyes following a face 0.2 s later; and in how many frames the eyes
+   point to the target's side 0.2 s later (the tests assert at least 95 % of both).
+3. ``pursuit`` on 1080p: the hikers video scaled up 3× and cropped to 1920×1080 (no public 1080p
    clip with faces was at hand; the decoder and detector see a real 1080p frame size), written as
    MPEG-4 to a temporary file. Real-time factor = video duration / processing time (≥ 1 keeps up).
-3. The webcam path: a simulated 60 frames/s camera at 640×480 (real frames of both videos) feeds the
+4. The webcam path: a simulated 60 frames/s camera at 640×480 (real frames of both videos) feeds the
    tracker threads, which drop stale frames; each observation goes through the gaze rules into the
    streaming engine and the FAP frame is produced at once. Frames/s = frames turned into FAP frames
    per second; latency = the frame's arrival (read from the camera) to its FAP frame being ready.
@@ -39,7 +42,7 @@ sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "tests"))
 
 import cv2  # noqa: E402
-from footage import read_frames, score_detector  # noqa: E402
+from footage import VIDEO_DIR, follow, followed, read_frames, score_detector, sign_agreement  # noqa: E402
 
 from fdl_addon.engine.interactive.detectors import HaarDetector, make_detector  # noqa: E402
 from fdl_addon.engine.interactive.gaze import GazePolicy  # noqa: E402
@@ -68,6 +71,16 @@ def detection() -> None:
             detector.faces(frame)
         ms = (time.perf_counter() - t0) * 1e3 / len(frames)
         print(f"  {name:20s} {score}; {ms:.1f} ms per 640x480 frame")
+
+
+def following() -> None:
+    for name, detector in (("previous (haar 320)", HaarDetector(**PREVIOUS)), ("new (yunet 640)", "yunet")):
+        seen, stream = follow(str(VIDEO_DIR / "video_02.mp4"), detector=detector)
+        hits, checks = followed(seen, "video_02.mp4")
+        agree, total = sign_agreement(seen, stream)
+        print(f"  {name:20s} a face followed 0.2 s after {hits}/{checks} labelled frames showing one of "
+              f">= 4 % width; eyes on the target's side 0.2 s later in {agree}/{total} frames "
+              f"({agree / max(1, total):.1%})")
 
 
 def hd_video(folder: Path, seconds: float) -> tuple[str, float]:
@@ -169,9 +182,11 @@ def main(argv=None) -> int:
           f"load average {os.getloadavg()[0]:.1f} (other processes share the cores)")
     print("1. detection on the labelled frames of the real test videos (640x480):")
     detection()
-    print("2. pursuit on 1080p video (real-time factor, >= 1 keeps up):")
+    print("2. following on the hikers video (real footage, several people):")
+    following()
+    print("3. pursuit on 1080p video (real-time factor, >= 1 keeps up):")
     pursuit_hd(args.seconds)
-    print("3. webcam path, 640x480 at 60 frames/s (targets >= 60 frames/s, p95 <= 20 ms):")
+    print("4. webcam path, 640x480 at 60 frames/s (targets >= 60 frames/s, p95 <= 20 ms):")
     webcam_path(args.webcam_frames)
     print(f"load average at the end {os.getloadavg()[0]:.1f}")
     return 0

@@ -6,14 +6,24 @@ is scored on their hand-checked face boxes. Shared by the tests and ``bench/trac
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
+
+from fdl_addon.engine.faps import AU_RADIANS
+from fdl_addon.engine.interactive.gaze import GazePolicy, Observation
+from fdl_addon.engine.interactive.session import FollowFaces
 
 VIDEO_DIR = Path(__file__).resolve().parent / "data" / "video"
 VIDEOS = ("video_01.mp4", "video_02.mp4")
 
 #: "Small faces": the issue's bar is a face of 4 % of the frame width.
 SMALL_SHARE = 0.04
+
+#: FAP units per degree of eye rotation.
+DEG = np.pi / 180.0 / AU_RADIANS
 
 
 def labels() -> dict:
@@ -91,3 +101,55 @@ def score_detector(detector, videos=VIDEOS) -> Score:
             if str(index) in marked:
                 score_frame(detector.faces(frame), marked[str(index)], frame.shape[1], score)
     return score
+
+
+# -- following, measured ---------------------------------------------------------------------------
+class RecordingPolicy(GazePolicy):
+    """The session's gaze policy, keeping every observation it is given."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.seen: list[Observation] = []
+
+    def update(self, obs: Observation):
+        self.seen.append(obs)
+        return super().update(obs)
+
+
+def follow(video: str, fps: float = 30.0, **options):
+    """Run a recorded session over ``video``: (observations, FAP stream). ``options`` go to
+    :class:`FollowFaces` (detector, target)."""
+    policy = RecordingPolicy(pursuit_frames=60, hand_back_frames=24)
+    session = FollowFaces(video, fps, record=True, policy=policy, **options).start()
+    while not session.finished:
+        session.tick()
+        time.sleep(0.005)                 # as pursuit_video does: leave the tracker threads the GIL
+    return policy.seen, session.stop()
+
+
+def followed(seen: list[Observation], name: str, width: int = 640) -> tuple[int, int]:
+    """(checks followed, checks): for every labelled frame of ``name`` showing a face of at least
+    ``SMALL_SHARE`` of the width, the eyes follow a face 0.2 s later (6 frames at 29.97 fps): one
+    was seen in the 0.1 s before (a one-frame dropout in between holds the gaze, as the policy does)."""
+    checks = hits = 0
+    for index, entry in labels()[name]["frames"].items():
+        i = int(index)
+        if not any(f[2] >= SMALL_SHARE * width for f in entry["faces"]) or i + 6 >= len(seen):
+            continue
+        checks += 1
+        hits += any(o.face is not None for o in seen[i + 3:i + 7])
+    return hits, checks
+
+
+def sign_agreement(seen: list[Observation], stream) -> tuple[int, int]:
+    """(agreeing, checks): for every observation whose target is off centre (|x| ≥ 0.2), the
+    eyes' yaw (FAP 23) 0.2 s later points to the same side (raw image: left -> own left)."""
+    yaw = stream.column(23)
+    agree = total = 0
+    for obs in seen:
+        frame = round(obs.time * stream.fps) + round(0.2 * stream.fps)
+        if obs.gaze is None or frame >= stream.n_frames or abs(obs.gaze.x) < 0.2:
+            continue
+        total += 1
+        agree += np.sign(yaw[frame]) == -np.sign(obs.gaze.x)
+    return agree, total

@@ -4,21 +4,14 @@ detections that never move the eyes."""
 
 from __future__ import annotations
 
-import time
-
 import cv2
 import numpy as np
 import pytest
-from footage import SMALL_SHARE, covers, labels, read_frames, score_detector
+from footage import DEG, VIDEO_DIR, covers, follow, followed, labels, read_frames, score_detector, sign_agreement
 
-from fdl_addon.engine.faps import AU_RADIANS
 from fdl_addon.engine.interactive import synthetic
 from fdl_addon.engine.interactive.detectors import HaarDetector, make_detector
-from fdl_addon.engine.interactive.gaze import GazePolicy, Observation
-from fdl_addon.engine.interactive.session import FollowFaces
 from fdl_addon.engine.interactive.targets import TargetTracker
-
-DEG = np.pi / 180.0 / AU_RADIANS
 
 
 def test_the_default_detector_finds_more_real_faces_than_viola_jones_and_fewer_false_ones():
@@ -28,61 +21,21 @@ def test_the_default_detector_finds_more_real_faces_than_viola_jones_and_fewer_f
     assert yunet.found >= 0.8 * yunet.faces and yunet.false <= 1
 
 
-class RecordingPolicy(GazePolicy):
-    """The session's gaze policy, keeping every observation it is given."""
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.seen: list[Observation] = []
-
-    def update(self, obs: Observation):
-        self.seen.append(obs)
-        return super().update(obs)
-
-
-def follow(video: str, fps: float = 30.0):
-    """Run a recorded session over ``video``: (observations, FAP stream)."""
-    policy = RecordingPolicy(pursuit_frames=60, hand_back_frames=24)
-    session = FollowFaces(video, fps, record=True, policy=policy).start()
-    while not session.finished:
-        session.tick()
-        time.sleep(0.005)                 # as pursuit_video does: leave the tracker threads the GIL
-    return policy.seen, session.stop()
-
-
 @pytest.fixture(scope="module")
 def hikers():
-    from footage import VIDEO_DIR
-
     return follow(str(VIDEO_DIR / "video_02.mp4"))
 
 
 def test_a_clearly_visible_face_is_followed_within_a_fifth_of_a_second(hikers):
-    seen, _ = hikers
-    marked = labels()["video_02.mp4"]["frames"]
-    checks = followed = 0
-    for index, entry in marked.items():
-        clear = [f for f in entry["faces"] if f[2] >= SMALL_SHARE * 640]
-        if not clear or int(index) + 6 >= len(seen):
-            continue
-        checks += 1
-        # 0.2 s later (6 frames at 29.97 fps) the eyes follow a face: it was seen in the last
-        # 0.1 s (a one-frame dropout in between holds the gaze, as the policy does)
-        followed += any(o.face is not None for o in seen[int(index) + 3:int(index) + 7])
-    assert checks >= 5 and followed >= 0.95 * checks
+    hits, checks = followed(hikers[0], "video_02.mp4")
+    assert checks >= 5 and hits >= 0.95 * checks
 
 
 def test_the_eyes_turn_toward_the_target_once_they_had_a_fifth_of_a_second(hikers):
     seen, stream = hikers
-    yaw, pitch = stream.column(23) / DEG, stream.column(25) / DEG
-    agree = total = 0
-    for obs in seen:
-        frame = round(obs.time * stream.fps) + round(0.2 * stream.fps)
-        if obs.gaze is None or frame >= stream.n_frames or abs(obs.gaze.x) < 0.2:
-            continue
-        total += 1
-        agree += np.sign(yaw[frame]) == -np.sign(obs.gaze.x)         # raw image: left -> own left
+    agree, total = sign_agreement(seen, stream)
     assert total > 100 and agree >= 0.95 * total
+    yaw, pitch = stream.column(23) / DEG, stream.column(25) / DEG
     assert np.abs(pitch).max() < 25 and np.abs(yaw).max() < 25        # the paper's ×20°, no wild turns
 
 
