@@ -77,5 +77,11 @@ def test_single_frame_false_faces_never_move_the_eyes(tmp_path):
     assert make_detector().faces(flashed[45])                       # the detector does see it
     plain_seen, plain = follow(_write(tmp_path / "plain.avi", frames))
     flash_seen, flash = follow(_write(tmp_path / "flash.avi", flashed))
-    assert [o.face for o in flash_seen] == [o.face for o in plain_seen]
-    np.testing.assert_array_equal(flash.values, plain.values)
+    # the same target in every frame (to the DNN's numerical noise: the poster is in its input) ...
+    assert [o.person for o in flash_seen] == [o.person for o in plain_seen]
+    for a, b in zip(flash_seen, plain_seen, strict=True):
+        assert (a.face is None) == (b.face is None)
+        if a.face is not None:
+            assert np.allclose((a.face.x, a.face.y, a.face.w), (b.face.x, b.face.y, b.face.w), atol=0.01)
+    # ... and the same eyes (1 FAP unit: 1e-5 rad)
+    np.testing.assert_allclose(flash.values, plain.values, atol=1.0)

@@ -75,6 +75,12 @@ def _scaled(frame, detect_width: int):
 PATCH = 96
 PATCH_FACES = 2.5
 
+#: A full scan spread over this many frames (:meth:`_Detector.scan_part`): the frame at half
+#: resolution (large faces), then its top and bottom halves at full resolution (small faces),
+#: which overlap by ``TILE_OVERLAP`` pixels: more than any face the half-resolution scan misses.
+SCAN_PARTS = 3
+TILE_OVERLAP = 64
+
 
 class _Detector:
     """What both detectors share: scaling down, full scans and patch searches around known faces.
@@ -97,14 +103,30 @@ class _Detector:
         small, scale = prepared or self.prepare(frame)
         return [Face(x * scale, y * scale, w * scale, h * scale) for x, y, w, h in self._find(small)]
 
-    def faces_around(self, prepared, places: list[Face]) -> list[Face]:
-        """The faces near ``places`` (boxes in full-frame pixels where faces are expected), each
-        looked for in a :data:`PATCH`-pixel square of :data:`PATCH_FACES` face sizes around it: a
-        fraction of a full scan's cost, and a small face is enlarged for the detector. Boxes found
-        twice (neighbouring places) are kept once."""
+    def scan_part(self, prepared, part: int) -> list[Face]:
+        """Part ``part % SCAN_PARTS`` of a full scan (see :data:`SCAN_PARTS`), in full-frame pixels:
+        each costs about a third of :meth:`faces`, so a camera frame never waits for a whole scan."""
         cv2 = cv2_module()
         small, scale = prepared
-        found: list[Face] = []
+        height, width = small.shape[:2]
+        part %= SCAN_PARTS
+        if part == 0:
+            half = cv2.resize(small, (max(1, width // 2), max(1, height // 2)), interpolation=cv2.INTER_AREA)
+            k = width / half.shape[1] * scale
+            return [Face(x * k, y * k, w * k, h * k) for x, y, w, h in self._find(half)]
+        rows = min(height, (height + TILE_OVERLAP) // 2)
+        y0 = 0 if part == 1 else height - rows
+        return [Face(x * scale, (y + y0) * scale, w * scale, h * scale)
+                for x, y, w, h in self._find(small[y0:y0 + rows])]
+
+    def faces_around(self, prepared, places: list[Face], known: list[Face] = ()) -> list[Face]:
+        """``known`` faces and those near ``places`` (boxes in full-frame pixels where faces are
+        expected), each looked for in a :data:`PATCH`-pixel square of :data:`PATCH_FACES` face
+        sizes around it: a fraction of a full scan's cost, and a small face is enlarged for the
+        detector. A face found twice (neighbouring places, or already known) is kept once."""
+        cv2 = cv2_module()
+        small, scale = prepared
+        found = list(known)
         for place in places:
             cx, cy = place.centre
             side = max(8.0, PATCH_FACES * max(place.w, place.h) / scale)
@@ -187,7 +209,7 @@ class YunetDetector(_Detector):
         size = (image.shape[1], image.shape[0])
         net = self._nets.get(size)
         if net is None:
-            if len(self._nets) >= 4:                # a source changed size: start over
+            if len(self._nets) >= 8:                # a source changed size: start over
                 self._nets.clear()
             # Building a network, OpenCV 5 warns on stderr that its new graph engine ignores the
             # (default) target: nothing to act on, so it is silenced.

@@ -6,9 +6,9 @@ index or a video file, opened by :func:`open_source` through the same ``cv2.Vide
 decodes them and scales them down for the detector (:meth:`prepare` of a detector from
 :mod:`.detectors`), into a one-slot :class:`FrameSlot`; for a live camera a new frame replaces one
 the detector has not taken yet, so stale frames are dropped instead of queued. The detector thread
-takes the newest frame, finds its faces (a full scan every ``scan_every`` frames and whenever no
-face is tracked; in between only around the tracked faces, which costs a fraction of a scan and
-lets a camera run at 60 frames/s), lets the :class:`~.targets.TargetTracker` pick the target
+takes the newest frame, finds its faces (a third of a full scan, :meth:`~.detectors.scan_part`,
+for new faces, and small patches around the tracked ones, so that no frame costs a whole scan and
+a camera can run at 60 frames/s), lets the :class:`~.targets.TargetTracker` pick the target
 (confirmed over a few frames, smoothed, kept among several people) and hands an
 :class:`~.gaze.Observation` to a callback. Decoding and detection thus run side by side on two
 cores. For a video file the reader waits for the detector instead, so every frame is seen and the
@@ -123,8 +123,7 @@ class FaceTracker:
     """Reads a source on a worker thread, detects faces on another, calls ``on_observation``.
 
     ``detector`` defaults to :func:`~.detectors.make_detector` (YuNet), ``targets`` to a
-    :class:`~.targets.TargetTracker` following the largest face; ``scan_every`` is how often the
-    whole frame is searched (in between, only around the tracked faces). ``on_observation(obs)`` runs on
+    :class:`~.targets.TargetTracker` following the largest face. ``on_observation(obs)`` runs on
     the detector thread; the callback must be thread-safe (the streaming engine's ``submit`` is).
     Errors on either thread are kept and re-raised by :meth:`stop` / :meth:`join`.
     """
@@ -132,9 +131,8 @@ class FaceTracker:
     def __init__(self, source: int | str | os.PathLike | Source,
                  on_observation: Callable[[Observation], None], *, mirrored: bool = False,
                  detector: HaarDetector | YunetDetector | None = None, targets: TargetTracker | None = None,
-                 drop_stale: bool | None = None, scan_every: int = 3):
+                 drop_stale: bool | None = None):
         self.source = open_source(source)
-        self.scan_every = max(1, scan_every)
         self.detector = detector or make_detector()
         self.targets = targets or TargetTracker()
         self.on_observation = on_observation
@@ -195,11 +193,9 @@ class FaceTracker:
             if item is None:
                 continue
             index, stamp, arrival, (height, width), prepared = item
-            places = self.targets.expected(stamp, width)
-            if not places or self.frames_detected % self.scan_every == 0:
-                faces = self.detector.faces(None, prepared)
-            else:
-                faces = self.detector.faces_around(prepared, places)
+            # A part of the full scan on every frame (new faces), and patches around tracked ones.
+            scanned = self.detector.scan_part(prepared, self.frames_detected)
+            faces = self.detector.faces_around(prepared, self.targets.expected(stamp, width), scanned)
             face = self.targets.update(stamp, faces, width, height)
             gaze = gaze_for_face(face, width, height, self.mirrored) if face else None
             self.frames_detected += 1
