@@ -75,10 +75,11 @@ def _scaled(frame, detect_width: int):
 PATCH = 96
 PATCH_FACES = 2.5
 
-#: A full scan spread over this many frames (:meth:`_Detector.scan_part`): the frame at half
-#: resolution (large faces), then its top and bottom halves at full resolution (small faces),
-#: which overlap by ``TILE_OVERLAP`` pixels: more than any face the half-resolution scan misses.
-SCAN_PARTS = 3
+#: A full scan spread over this many frames (:meth:`_Detector.scan_part`): every other frame the
+#: whole frame at half resolution (faces from about 4 % of the width), in between one of its four
+#: quarters at full resolution (the smaller faces). The quarters overlap by ``TILE_OVERLAP``
+#: pixels, more than any face the half-resolution scan misses.
+SCAN_PARTS = 8
 TILE_OVERLAP = 64
 
 
@@ -105,19 +106,21 @@ class _Detector:
 
     def scan_part(self, prepared, part: int) -> list[Face]:
         """Part ``part % SCAN_PARTS`` of a full scan (see :data:`SCAN_PARTS`), in full-frame pixels:
-        each costs about a third of :meth:`faces`, so a camera frame never waits for a whole scan."""
+        each costs about a quarter of :meth:`faces`, so a camera frame never waits for a whole scan."""
         cv2 = cv2_module()
         small, scale = prepared
         height, width = small.shape[:2]
         part %= SCAN_PARTS
-        if part == 0:
+        if part % 2 == 0:
             half = cv2.resize(small, (max(1, width // 2), max(1, height // 2)), interpolation=cv2.INTER_AREA)
             k = width / half.shape[1] * scale
             return [Face(x * k, y * k, w * k, h * k) for x, y, w, h in self._find(half)]
-        rows = min(height, (height + TILE_OVERLAP) // 2)
-        y0 = 0 if part == 1 else height - rows
-        return [Face(x * scale, (y + y0) * scale, w * scale, h * scale)
-                for x, y, w, h in self._find(small[y0:y0 + rows])]
+        quarter = part // 2
+        rows, cols = min(height, (height + TILE_OVERLAP) // 2), min(width, (width + TILE_OVERLAP) // 2)
+        y0 = 0 if quarter < 2 else height - rows
+        x0 = 0 if quarter % 2 == 0 else width - cols
+        return [Face((x + x0) * scale, (y + y0) * scale, w * scale, h * scale)
+                for x, y, w, h in self._find(small[y0:y0 + rows, x0:x0 + cols])]
 
     def faces_around(self, prepared, places: list[Face], known: list[Face] = ()) -> list[Face]:
         """``known`` faces and those near ``places`` (boxes in full-frame pixels where faces are

@@ -6,7 +6,7 @@ index or a video file, opened by :func:`open_source` through the same ``cv2.Vide
 decodes them and scales them down for the detector (:meth:`prepare` of a detector from
 :mod:`.detectors`), into a one-slot :class:`FrameSlot`; for a live camera a new frame replaces one
 the detector has not taken yet, so stale frames are dropped instead of queued. The detector thread
-takes the newest frame, finds its faces (a third of a full scan, :meth:`~.detectors.scan_part`,
+takes the newest frame, finds its faces (a part of a full scan, :meth:`~.detectors.scan_part`,
 for new faces, and small patches around the tracked ones, so that no frame costs a whole scan and
 a camera can run at 60 frames/s), lets the :class:`~.targets.TargetTracker` pick the target
 (confirmed over a few frames, smoothed, kept among several people) and hands an
