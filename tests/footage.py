@@ -119,7 +119,7 @@ class RecordingPolicy(GazePolicy):
 def follow(video: str, fps: float = 30.0, **options):
     """Run a recorded session over ``video``: (observations, FAP stream). ``options`` go to
     :class:`FollowFaces` (detector, target)."""
-    policy = RecordingPolicy(pursuit_frames=60, hand_back_frames=24)
+    policy = RecordingPolicy(pursuit_frames=60)             # as FollowFaces makes it at 30 fps
     session = FollowFaces(video, fps, record=True, policy=policy, **options).start()
     while not session.finished:
         session.tick()

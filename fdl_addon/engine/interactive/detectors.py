@@ -126,11 +126,14 @@ class _Detector:
         """``known`` faces and those near ``places`` (boxes in full-frame pixels where faces are
         expected), each looked for in a :data:`PATCH`-pixel square of :data:`PATCH_FACES` face
         sizes around it: a fraction of a full scan's cost, and a small face is enlarged for the
-        detector. A face found twice (neighbouring places, or already known) is kept once."""
+        detector. A place a known face already covers is not searched again, and a face found
+        twice (neighbouring places) is kept once."""
         cv2 = cv2_module()
         small, scale = prepared
         found = list(known)
         for place in places:
+            if any(_same(place, face) for face in known):
+                continue
             cx, cy = place.centre
             side = max(8.0, PATCH_FACES * max(place.w, place.h) / scale)
             patch = cv2.getRectSubPix(small, (int(round(side)), int(round(side))), (cx / scale, cy / scale))
