@@ -93,17 +93,51 @@ def _dictionary_path() -> Path:
     return Path(pocketsphinx.get_model_path()) / "en-us" / "cmudict-en-us.dict"
 
 
+class Lexicon:
+    """The CMU dictionary file, looked up in place: its lines are sorted by word (alternatives
+    ``word(2)`` follow their word), so a lookup is a binary search over the raw bytes. Parsing
+    all 135 000 lines into Python objects took 0.3-1.3 s per process, most of a short line's
+    alignment; reading the 3 MB file takes 2 ms."""
+
+    def __init__(self, path: Path):
+        self.data = path.read_bytes()
+
+    def _word_at(self, start: int) -> bytes:
+        """The word (alternative marker removed) of the line starting at ``start``."""
+        end = self.data.find(b" ", start)
+        word = self.data[start:end]
+        return word[:word.rindex(b"(")] if word.endswith(b")") else word
+
+    def _next_line(self, pos: int) -> int:
+        end = self.data.find(b"\n", pos)
+        return len(self.data) if end < 0 else end + 1
+
+    def get(self, word: str) -> tuple[tuple[str, ...], ...] | None:
+        """All pronunciations of ``word`` (lower case), or None when the dictionary lacks it."""
+        key, data = word.encode("utf-8"), self.data
+        lo, hi = 0, len(data)           # line starts: words before lo sort below key, from hi on not
+        while lo < hi:
+            mid = (lo + hi) // 2
+            start = max(data.rfind(b"\n", lo, mid) + 1, lo)
+            if self._word_at(start) < key:
+                lo = self._next_line(start)
+            else:
+                hi = start
+        found = []
+        while lo < len(data) and self._word_at(lo) == key:
+            end = self._next_line(lo)
+            found.append(tuple(data[lo:end].decode("utf-8").split()[1:]))
+            lo = end
+        return tuple(found) or None
+
+    def __contains__(self, word: str) -> bool:
+        return self.get(word) is not None
+
+
 @lru_cache(maxsize=1)
-def lexicon() -> dict[str, tuple[tuple[str, ...], ...]]:
-    """word -> its CMU pronunciations (first = main), loaded once per process."""
-    entries: dict[str, list[tuple[str, ...]]] = {}
-    with open(_dictionary_path(), encoding="utf-8") as fh:
-        for line in fh:
-            word, _, phones = line.partition(" ")
-            if word.endswith(")"):
-                word = word[:word.rindex("(")]
-            entries.setdefault(word, []).append(tuple(phones.split()))
-    return {w: tuple(p) for w, p in entries.items()}
+def lexicon() -> Lexicon:
+    """The CMU pronunciations (first = main) of PocketSphinx's model, opened once per process."""
+    return Lexicon(_dictionary_path())
 
 
 def in_dictionary(word: str) -> bool:
@@ -161,8 +195,9 @@ def _suffixed(base: tuple[str, ...], suffix: str) -> tuple[str, ...]:
 def _known(word: str, depth: int = 0) -> tuple[str, ...] | None:
     """A pronunciation built from dictionary pieces, or None."""
     lex = lexicon()
-    if word in lex:
-        return lex[word][0]
+    known = lex.get(word)
+    if known:
+        return known[0]
     if depth > 1 or len(word) < 4:
         return None
     for suffix in sorted(_SUFFIXES, key=len, reverse=True):
@@ -179,10 +214,15 @@ def _known(word: str, depth: int = 0) -> tuple[str, ...] | None:
     best = None
     for k in range(3, len(word) - 2):
         left, right = word[:k], word[k:]
-        if left in lex and (right in lex or (depth == 0 and _known(right, depth + 1))):
+        first = lex.get(left)
+        if not first:
+            continue
+        listed = lex.get(right)
+        second = listed[0] if listed else (_known(right, depth + 1) if depth == 0 else None)
+        if second:
             score = min(len(left), len(right))
             if best is None or score > best[0]:
-                best = (score, lex[left][0] + (lex[right][0] if right in lex else _known(right, 1)))
+                best = (score, first[0] + second)
     return best[1] if best else None
 
 
@@ -190,9 +230,9 @@ def _known(word: str, depth: int = 0) -> tuple[str, ...] | None:
 def pronunciations(word: str, upper: bool = False) -> tuple[tuple[str, ...], ...]:
     """All pronunciations of a spoken token (dictionary ones first; else one guessed)."""
     word = word.lower()
-    lex = lexicon()
-    if word in lex:
-        return lex[word]
+    known = lexicon().get(word)
+    if known:
+        return known
     letters = re.sub(r"[^a-z]", "", word)
     if upper and len(letters) <= 6 or (letters and not re.search(r"[aeiouy]", letters)):
         return (spell(letters),)
