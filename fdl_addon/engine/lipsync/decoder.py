@@ -17,11 +17,12 @@ the first few tokens. Both passes then cover only the tokens chosen.
 
 from __future__ import annotations
 
+import os
 import re
 from dataclasses import dataclass
 from functools import lru_cache
 
-from .pronounce import pronunciations
+from .pronounce import lexicon, pronunciations
 from .text import Word
 from .timeline import SIL
 
@@ -61,17 +62,21 @@ def tokens_of(words: list[Word]) -> list[Token]:
 
 @lru_cache(maxsize=2)
 def decoder(beam: float):
-    """A grammar decoder with ``beam`` as every beam (one per process and beam)."""
+    """A grammar decoder with ``beam`` as every beam (one per process and beam). It starts with an
+    empty dictionary (loading the model's 135 000 words took 0.1 s of every process): the words of
+    each grammar are added by :func:`register`."""
     from pocketsphinx import Decoder  # imported late: the rest of the engine must not need it
-    return Decoder(lm=None, loglevel="FATAL", bestpath=False, beam=beam, wbeam=beam, pbeam=beam,
-                   fsgusefiller=False)
+    return Decoder(lm=None, dict=os.devnull, loglevel="FATAL", bestpath=False, beam=beam, wbeam=beam,
+                   pbeam=beam, fsgusefiller=False)
 
 
 def register(dec, tokens: list[Token]) -> None:
-    """Give the decoder pronunciations for tokens its dictionary lacks."""
+    """Give the decoder every pronunciation of the tokens it does not know yet (alternatives as
+    ``word(2)``, ...; a word the dictionary lacks gets its guessed one)."""
     for t in {t.text: t for t in tokens}.values():
         if dec.lookup_word(t.text) is None:
-            dec.add_word(t.text, " ".join(t.phones), True)
+            for n, phones in enumerate(lexicon().get(t.text) or (t.phones,), 1):
+                dec.add_word(t.text if n == 1 else f"{t.text}({n})", " ".join(phones), True)
 
 
 def base_word(name: str) -> str:
@@ -89,6 +94,7 @@ def word_pass(dec, window: list[Token], pcm: bytes, least: int | None = None, en
     ``closing_silence``, for audio cut inside speech -- right after a word, so that no silence can
     swallow the speech at the end. Without ``least`` it must go through the whole window.
     ``silence_prob``: the probability of a silence between two words."""
+    register(dec, window)
     n = len(window)
     arcs = [(0, e + 1, 1.0 if e == usual else UNUSUAL_ENTRY, window[e].text) for e in entries if e < n]
     arcs += [(j, j + 1, 1.0, window[j].text) for j in range(1, n)]

@@ -127,7 +127,6 @@ def _first_pass_at(window, pcm, least, ends, entries, usual, silence):
     path (the decoder then holds its hypothesis)."""
     for beam in sphinx.BEAMS:
         dec = sphinx.decoder(beam)
-        sphinx.register(dec, window)
         seg = sphinx.word_pass(dec, window, pcm, least, entries, usual, ends != "cut", silence)
         if seg is not None:
             return dec, seg
