@@ -14,7 +14,7 @@ from fdl_addon.engine.errors import AudioError, FDLInputError
 from fdl_addon.engine.fdl import run_script
 from fdl_addon.engine.lipsync import LipSyncModule, TranscriptMismatchWarning, align_files
 from fdl_addon.engine.lipsync.align import align
-from fdl_addon.engine.lipsync.audio import read_wav
+from fdl_addon.engine.lipsync.audio import read_audio
 from fdl_addon.engine.lipsync.coarticulation import frame_times
 from fdl_addon.engine.lipsync.pronounce import ARPABET
 from fdl_addon.engine.lipsync.text import read_transcript
@@ -117,7 +117,7 @@ def test_chunked_alignment_matches_one_pass(tmp_path):
     text = ("Maybe the people moved. Five blue boxes of paper came over the river. "
             "Before noon the baby was happy. The music filled the room with love.")
     wav, txt = say(tmp_path, "long", text)
-    audio, words = read_wav(wav), read_transcript(txt)
+    audio, words = read_audio(wav), read_transcript(txt)
     whole = align(audio, words)
     chunked = align(audio, words, max_chunk=4.0)
     assert [w for _, w, _, _ in chunked.words()] == [w for _, w, _, _ in whole.words()]
@@ -186,7 +186,7 @@ def test_align_command_writes_tsv_and_viseme_script(tmp_path):
     spoken = [r[3] for r in table if r[3]]
     assert list(dict.fromkeys(spoken)) == SAMPLES.joinpath("speech.txt").read_text().strip(" .\n").split()
     entries = parse_visemes(run_script(lua).get("Sentence"), viseme_number, lua)
-    duration = read_wav(SAMPLES / "speech.wav").duration
+    duration = read_audio(SAMPLES / "speech.wav").duration
     assert sum(e.frames for e in entries) == int(np.ceil(duration * 30 - 1e-6))
     assert any(e.name == "pbm" for e in entries) and any(e.name == "fv" for e in entries)
 

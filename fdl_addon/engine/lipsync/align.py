@@ -18,7 +18,7 @@ import warnings
 
 import numpy as np
 
-from .audio import Audio, pcm_gain, read_wav
+from .audio import Audio, pcm_gain, read_audio
 from .chunking import FRAME, MAX_CHUNK, Activity, activity
 from .decoder import MIN_PHONE_FRAMES, Token, tokens_of
 from .longform import align_blocks
@@ -154,4 +154,4 @@ def _mismatch(phones: list[Phone], act: Activity, scores, tokens) -> list[str]:
 
 def align_files(sound: str | os.PathLike, text: str | os.PathLike) -> Alignment:
     """Read a WAV and its transcript and align them (AudioError / FDLInputError for bad files)."""
-    return align(read_wav(sound), read_transcript(text), text)
+    return align(read_audio(sound), read_transcript(text), text)

@@ -1,11 +1,13 @@
-"""Reading speech recordings: any PCM or float WAV -> mono 16 kHz float samples for the aligner.
+"""Reading speech recordings: WAV, FLAC, OGG, MP3 (or samples) -> mono 16 kHz float samples.
 
-The RIFF parser is our own (the standard ``wave`` module knows neither float nor extensible WAVs):
-8-bit unsigned, 16/24/32-bit signed and 32/64-bit float samples, any number of channels (mixed
-down to mono), 8-192 kHz. Samples are decoded block by block straight from a memory map and
-resampled with a windowed-sinc polyphase filter, so memory stays proportional to the 16 kHz result
-(about 38 MB for ten minutes) whatever the source format. Files that are not WAVs, are empty,
-truncated or silent raise :class:`AudioError` naming the file.
+WAVs go through our own RIFF parser (the standard ``wave`` module knows neither float nor
+extensible WAVs): 8-bit unsigned, 16/24/32-bit signed and 32/64-bit float samples, decoded straight
+from a memory map. Every other container -- FLAC, OGG (Vorbis, Opus), MP3, AIFF, ... -- is decoded
+by libsndfile through the ``soundfile`` package (its wheels ship the library). Any number of
+channels (mixed down to mono), 8-192 kHz. Samples are read block by block and resampled with a
+windowed-sinc polyphase filter, so memory stays proportional to the 16 kHz result (about 38 MB for
+ten minutes) whatever the source format. Files that cannot be decoded, are empty, truncated or
+silent raise :class:`AudioError` naming the file.
 """
 
 from __future__ import annotations
@@ -30,7 +32,6 @@ MIN_RATE, MAX_RATE = 8000, 192000
 SILENCE_DBFS = -60.0
 
 _PCM, _FLOAT, _EXTENSIBLE = 1, 3, 0xFFFE
-_ENCODINGS = {2: "Microsoft ADPCM", 6: "A-law", 7: "mu-law", 0x11: "IMA ADPCM", 0x55: "MP3"}
 _BLOCK = 1 << 15          # output samples per resampling block
 _ZEROS = 12               # sinc zero crossings on each side of the resampling kernel
 
@@ -39,7 +40,7 @@ _ZEROS = 12               # sinc zero crossings on each side of the resampling k
 class WavFormat:
     """What a WAV header says about its samples."""
 
-    encoding: int          # _PCM or _FLOAT
+    encoding: int          # _PCM, _FLOAT or a compressed format's tag
     channels: int
     rate: int
     bits: int              # container bits per sample
@@ -71,7 +72,8 @@ def _fail(path, message: str) -> AudioError:
 
 
 def read_header(path: str | os.PathLike) -> WavFormat:
-    """Parse the RIFF chunks of a WAV file; AudioError for anything we cannot decode."""
+    """Parse the RIFF chunks of a WAV file; AudioError for anything we cannot decode. A compressed
+    encoding (``encoding`` not PCM or float) is returned unchecked, for libsndfile to decode."""
     try:
         size = os.path.getsize(path)
         with open(path, "rb") as fh:
@@ -80,8 +82,6 @@ def read_header(path: str | os.PathLike) -> WavFormat:
                 raise _fail(path, "the file is empty")
             if len(head) < 12 or head[:4] not in (b"RIFF", b"RF64") or head[8:12] != b"WAVE":
                 raise _fail(path, "not a WAV file (no RIFF/WAVE header)")
-            if head[:4] == b"RF64":
-                raise _fail(path, "RF64 (64-bit) WAV files are not supported; convert to a plain WAV")
             fmt = data = None
             pos = 12
             while pos + 8 <= size:
@@ -105,9 +105,8 @@ def read_header(path: str | os.PathLike) -> WavFormat:
         if len(fmt) < 40:
             raise _fail(path, "truncated extensible format chunk")
         tag = struct.unpack("<H", fmt[24:26])[0]
-    if tag not in (_PCM, _FLOAT):
-        name = _ENCODINGS.get(tag, f"format tag {tag}")
-        raise _fail(path, f"unsupported WAV encoding ({name}); convert it to PCM or float")
+    if tag not in (_PCM, _FLOAT):               # left to libsndfile (mu-law, A-law, ADPCM, ...)
+        return WavFormat(tag, channels, rate, bits, 0, 0)
     if (tag == _PCM and bits not in (8, 16, 24, 32)) or (tag == _FLOAT and bits not in (32, 64)):
         kind = "PCM" if tag == _PCM else "float"
         raise _fail(path, f"unsupported sample size: {bits}-bit {kind}")
@@ -150,21 +149,68 @@ def _decode(raw: np.ndarray, fmt: WavFormat) -> np.ndarray:
 
 
 class _Source:
-    """Random access to the decoded mono samples of a WAV, zero outside the file."""
+    """Random access to the decoded mono samples of a recording, zero outside it: ``rate``,
+    ``channels``, ``n_frames`` and ``read(start, stop)``."""
 
+    rate: int
+    channels: int
+    n_frames: int
+
+    def _decoded(self, lo: int, hi: int) -> np.ndarray:
+        raise NotImplementedError
+
+    def read(self, start: int, stop: int) -> np.ndarray:
+        lo, hi = max(start, 0), min(stop, self.n_frames)
+        out = np.zeros(stop - start)
+        if hi > lo:
+            x = self._decoded(lo, hi)
+            out[lo - start:lo - start + len(x)] = x
+        return out
+
+
+class _WavSource(_Source):
     def __init__(self, path, fmt: WavFormat):
-        self.fmt = fmt
+        self.fmt, self.rate, self.channels, self.n_frames = fmt, fmt.rate, fmt.channels, fmt.n_frames
         self.bytes = np.memmap(path, dtype=np.uint8, mode="r", offset=fmt.data_offset,
                                shape=(fmt.n_frames * fmt.frame_bytes,))
 
-    def read(self, start: int, stop: int) -> np.ndarray:
-        n = self.fmt.n_frames
-        lo, hi = max(start, 0), min(stop, n)
-        out = np.zeros(stop - start)
-        if hi > lo:
-            fb = self.fmt.frame_bytes
-            out[lo - start:hi - start] = _decode(np.array(self.bytes[lo * fb:hi * fb]), self.fmt)
-        return out
+    def _decoded(self, lo: int, hi: int) -> np.ndarray:
+        fb = self.fmt.frame_bytes
+        return _decode(np.array(self.bytes[lo * fb:hi * fb]), self.fmt)
+
+
+class _SoundFileSource(_Source):
+    """A recording libsndfile decodes (the file stays open while the source lives)."""
+
+    def __init__(self, path: Path):
+        try:
+            import soundfile
+        except ImportError:
+            raise _fail(path, "not a WAV file, and the soundfile package that decodes FLAC, OGG and MP3 "
+                              "is not installed") from None
+        try:
+            self.file = soundfile.SoundFile(str(path))
+        except (soundfile.LibsndfileError, RuntimeError, TypeError) as exc:
+            reason = getattr(exc, "error_string", str(exc)).rstrip(".")
+            raise _fail(path, f"not an audio file this tool can decode (WAV, FLAC, OGG, MP3, AIFF): {reason}") from None
+        self.rate, self.channels = int(self.file.samplerate), int(self.file.channels)
+        self.n_frames = max(int(self.file.frames), 0)
+        self.errors = (soundfile.LibsndfileError, RuntimeError)
+        if not MIN_RATE <= self.rate <= MAX_RATE:
+            raise _fail(path, f"sample rate {self.rate} Hz is outside the supported {MIN_RATE}-{MAX_RATE} Hz")
+        if self.n_frames == 0:
+            raise _fail(path, "the file contains no audio samples")
+        self.path = path
+
+    def _decoded(self, lo: int, hi: int) -> np.ndarray:
+        try:
+            if self.file.tell() != lo:
+                self.file.seek(lo)
+            x = self.file.read(hi - lo, dtype="float64", always_2d=True)
+        except self.errors as exc:
+            raise _fail(self.path, f"cannot decode the audio: {exc}") from None
+        x[~np.isfinite(x)] = 0.0
+        return x.mean(axis=1)
 
 
 @lru_cache(maxsize=8)
@@ -183,7 +229,7 @@ def _kernel(up: int, down: int) -> tuple[np.ndarray, int]:
 
 
 def _resampled(source: _Source, rate_in: int, rate_out: int) -> np.ndarray:
-    n_in = source.fmt.n_frames
+    n_in = source.n_frames
     if rate_in == rate_out:
         return np.concatenate([source.read(a, min(a + _BLOCK, n_in)).astype(np.float32)
                                for a in range(0, n_in, _BLOCK)])
@@ -210,18 +256,71 @@ def _resampled(source: _Source, rate_in: int, rate_out: int) -> np.ndarray:
     return out
 
 
-def read_wav(path: str | os.PathLike, rate: int = ALIGN_RATE) -> Audio:
+def _is_wav(path: Path) -> bool:
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(12)
+    except OSError as exc:
+        raise _fail(path, f"cannot read file: {exc.strerror}") from None
+    if not head:
+        raise _fail(path, "the file is empty")
+    if head[:4] == b"RF64":                     # 64-bit WAV: libsndfile reads it
+        return False
+    return head[:4] == b"RIFF" and head[8:12] == b"WAVE" or path.suffix.lower() == ".wav"
+
+
+def _source(path: Path) -> _Source:
+    if _is_wav(path):
+        fmt = read_header(path)
+        if fmt.encoding in (_PCM, _FLOAT):
+            return _WavSource(path, fmt)
+    return _SoundFileSource(path)
+
+
+def read_audio(path: str | os.PathLike, rate: int = ALIGN_RATE) -> Audio:
     """The recording at ``path`` as mono float32 at ``rate``, DC removed; AudioError if unusable."""
     path = Path(path)
-    fmt = read_header(path)
-    samples = _resampled(_Source(path, fmt), fmt.rate, rate)
+    source = _source(path)
+    return _finished(_resampled(source, source.rate, rate), rate, path, source.rate, source.channels)
+
+
+def audio_of(samples: np.ndarray, rate: int, name: str = "<samples>") -> Audio:
+    """Samples already in memory (mono, or frames x channels; any numeric type, floats in [-1, 1])
+    as the aligner's :class:`Audio`."""
+    x = np.asarray(samples)
+    if x.ndim not in (1, 2) or x.size == 0:
+        raise _fail(name, "samples must be a non-empty 1-D (mono) or 2-D (frames x channels) array")
+    if not MIN_RATE <= int(rate) <= MAX_RATE:
+        raise _fail(name, f"sample rate {rate} Hz is outside the supported {MIN_RATE}-{MAX_RATE} Hz")
+    if np.issubdtype(x.dtype, np.integer):
+        info = np.iinfo(x.dtype)
+        middle, half = (int(info.max) + int(info.min) + 1) / 2, (int(info.max) - int(info.min) + 1) / 2
+        x = (x.astype(np.float64) - middle) / half
+    else:
+        x = x.astype(np.float64)
+    x[~np.isfinite(x)] = 0.0
+    x = x.mean(axis=1) if x.ndim == 2 else x
+    source = _ArraySource(x, int(rate))
+    return _finished(_resampled(source, source.rate, ALIGN_RATE), ALIGN_RATE, Path(name), int(rate),
+                     1 if np.ndim(samples) == 1 else np.shape(samples)[1])
+
+
+class _ArraySource(_Source):
+    def __init__(self, samples: np.ndarray, rate: int):
+        self.samples, self.rate, self.channels, self.n_frames = samples, rate, 1, len(samples)
+
+    def _decoded(self, lo: int, hi: int) -> np.ndarray:
+        return self.samples[lo:hi]
+
+
+def _finished(samples: np.ndarray, rate: int, path: Path, source_rate: int, channels: int) -> Audio:
     if len(samples) == 0:
         raise _fail(path, "the file contains no audio samples")
     samples -= samples.mean(dtype=np.float64)
     loudest = peak_level(samples, rate)
     if loudest < SILENCE_DBFS:
         raise _fail(path, f"the recording is silent (loudest level {loudest:.0f} dBFS)")
-    return Audio(samples, rate, path, fmt.rate, fmt.channels)
+    return Audio(samples, rate, path, source_rate, channels)
 
 
 def peak_level(samples: np.ndarray, rate: int, window: float = 0.02) -> float:
