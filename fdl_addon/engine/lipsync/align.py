@@ -15,15 +15,16 @@ from __future__ import annotations
 
 import os
 import warnings
+from pathlib import Path
 
 import numpy as np
 
-from .audio import Audio, pcm_gain, read_audio
+from .audio import Audio, audio_of, pcm_gain, read_audio
 from .chunking import FRAME, MAX_CHUNK, Activity, activity
-from .decoder import MIN_PHONE_FRAMES, Token, tokens_of
+from .decoder import BEAMS, MIN_PHONE_FRAMES, Token, decoder, tokens_of
 from .longform import align_blocks
 from .refine import refine_pause_edges
-from .text import Word, read_transcript
+from .text import Word, normalise, read_transcript
 from .timeline import SIL, Alignment, Phone
 
 #: Mean PocketSphinx phone score per frame below which the words fit the sound poorly.
@@ -152,6 +153,33 @@ def _mismatch(phones: list[Phone], act: Activity, scores, tokens) -> list[str]:
     return problems
 
 
-def align_files(sound: str | os.PathLike, text: str | os.PathLike) -> Alignment:
-    """Read a WAV and its transcript and align them (AudioError / FDLInputError for bad files)."""
-    return align(read_audio(sound), read_transcript(text), text)
+class Aligner:
+    """Aligns many lines in one process with the model loaded once (at construction):
+
+    ``Aligner().align(speech, transcript=None, rate=None)`` -> :class:`Alignment`. ``speech`` is a
+    file name (WAV, FLAC, OGG, MP3, ...), an :class:`Audio`, or an array of samples at ``rate`` Hz;
+    ``transcript`` the text said, a path to a transcript file, or None to recognise the words first
+    (:mod:`.recognise`). Words, phonemes and their times: ``alignment.words()``, ``.phones``."""
+
+    def __init__(self):
+        decoder(BEAMS[0])
+
+    def align(self, speech, transcript: str | os.PathLike | None = None, rate: int | None = None) -> Alignment:
+        if isinstance(speech, Audio):
+            audio = speech
+        elif rate is not None:
+            audio = audio_of(speech, rate)
+        else:
+            audio = read_audio(speech)
+        if transcript is None:
+            from .recognise import recognise
+            return align(audio, recognise(audio), audio.path)
+        if isinstance(transcript, os.PathLike):
+            return align(audio, read_transcript(transcript), transcript)
+        return align(audio, normalise(transcript))
+
+
+def align_files(sound: str | os.PathLike, text: str | os.PathLike | None) -> Alignment:
+    """Read a recording and its transcript (None: recognise the words) and align them
+    (AudioError / FDLInputError for bad files)."""
+    return Aligner().align(sound, None if text is None else Path(text))

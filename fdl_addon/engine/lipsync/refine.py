@@ -1,16 +1,27 @@
-"""Sharpening the word edges at pauses with the signal's own energy.
+"""Sharpening the word edges at pauses with the signal's own level, so the mouth closes when speech stops.
 
-PocketSphinx places pause edges poorly: the closure of a word-initial stop is as silent as the
-pause before it, and a low noise floor looks like frication to its models, so after a pause words
-tend to start 20-40 ms early, before one they end late, and a short pause may be swallowed by a
-neighbouring word altogether. So between every two words (and before the first, after the last)
-the longest quiet stretch -- level below the recording's noise floor + ``RISE_DB`` -- lying between
-the last phone of one word and the first phone of the next becomes the pause, when it lasts at
-least ``MIN_GAP`` (``SHORT_GAP`` where PocketSphinx put a pause there too); the words' edges move
-onto its ends. Phones keep at least ``MIN_PHONE``. (30 ms rather than 50 ms catches the benchmark's
-short gaps -- its p90 went from 29 to 21 ms. The range searched is only the last phone of one word
-and the first of the next, so a closure inside a word is never taken; that of a word-final stop
-may be, which moves the edge by the length of its burst.)
+PocketSphinx places pause edges poorly on real recordings: room noise, breath and reverberation
+look like speech to its models, so words run on into pauses (the last word of a line by 50-80 ms),
+and in noise it hears pauses inside words. The edges are therefore decided from the sound's
+*evidence* (:func:`evidence`: how far the level rises above the noise floor, in the whole band or
+in a high-tilted copy that keeps frication visible in noise and drops mains hum), relative to
+the speech on either side rather than to one fixed level, because a decaying tail or a reverberant
+pause never gets back down to the floor:
+
+- a word's offset is the first point after the loudest part of its last phone where the evidence
+  stays below half-way (in dB, ``EDGE_SHARE``) from the pause's floor to that loudest level for
+  ``HOLD``; an onset mirrors it. A word ending in a stop ends after the burst that may follow its
+  silent closure (``BURST``).
+- between two words the stretch from offset to onset is a pause only where it gets down to the
+  recording's floor and lasts ``SHORT_GAP`` where PocketSphinx put a pause, else ``MIN_GAP`` --
+  ``CLOSURE_GAP`` next to a stop, whose closure is as silent as a pause (TIMIT closures: median
+  50 ms, 99 % under 120 ms; labelled pauses 63 ms and up). Where there is none, a short
+  PocketSphinx pause (under ``KEEP_GAP``) is closed, the words meeting half-way.
+- the first word starts at the last onset before it, the last word ends at the first offset after.
+
+A word whose edge moves past its edge phone is stretched or squeezed as a whole. Developed on
+speakers of TIMIT dialect regions 1-2 and checked on regions 3-4 and on espeak-ng voices
+(``bench/lipsync_real.py``, ``bench/lipsync.py``).
 """
 
 from __future__ import annotations
@@ -21,10 +32,20 @@ from .timeline import SIL, Phone
 
 HOP = 0.002                  # seconds between envelope points
 WINDOW = 0.006               # RMS window
-RISE_DB = 10.0               # quiet = below the noise floor + this
-MIN_GAP = 0.03               # shortest quiet stretch taken for a pause
-SHORT_GAP = 0.02             # ... where PocketSphinx found a pause there too
+RISE_DB = 6.0                # quiet = at least this far below ...
+EDGE_SHARE = 0.5             # ... and this share of the way (in dB) from the pause's floor to the phone's peak
+FLOOR_PERCENTILE = 10        # the pause's floor: this percentile of the level between the two peaks
+HOLD = 0.03                  # the level stays quiet this long from an offset / before an onset
+SMOOTH = 5                   # envelope points averaged (10 ms at HOP)
+PRE_EMPHASIS = 0.95          # y[n] = x[n] - 0.95 x[n-1]: +20 dB at 8 kHz against 100 Hz
+MIN_GAP = 0.06               # shortest quiet stretch taken for a pause between words
+CLOSURE_GAP = 0.12           # ... next to a stop (longer than nearly every closure)
+SHORT_GAP = 0.03             # ... where PocketSphinx found a pause there too
 MIN_PHONE = 0.02             # shortest phone left after a move
+REACH = 0.1                  # the loudest point of a word's edge is sought this far into it
+BURST = 0.15                 # a final stop's burst comes this soon after its closure begins
+STOPS = frozenset("P B T D K G CH JH".split())
+KEEP_GAP = 0.25              # a pause PocketSphinx found this long stays without acoustic evidence
 
 
 def envelope(samples: np.ndarray, rate: int) -> np.ndarray:
@@ -63,14 +84,64 @@ def _words(phones: list[Phone]) -> list[list[Phone]]:
 
 
 def _with_edges(word: list[Phone], start: float | None = None, end: float | None = None) -> list[Phone]:
-    out = list(word)
-    if start is not None:
-        p = out[0]
-        out[0] = Phone(start, p.end, p.phoneme, p.word, p.word_index)
-    if end is not None:
-        p = out[-1]
-        out[-1] = Phone(out[-1].start, end, p.phoneme, p.word, p.word_index)
-    return out
+    """The word's phones with its first phone starting at ``start`` and its last ending at
+    ``end``; where that would leave an edge phone shorter than MIN_PHONE, all its phones are
+    stretched or squeezed in proportion instead."""
+    s0, e0 = word[0].start, word[-1].end
+    s1, e1 = s0 if start is None else start, e0 if end is None else end
+    if word[0].end - s1 >= MIN_PHONE and e1 - word[-1].start >= MIN_PHONE and (len(word) > 1 or e1 > s1):
+        first, last = word[0], word[-1]
+        out = list(word)
+        out[0] = Phone(s1, first.end, first.phoneme, first.word, first.word_index)
+        out[-1] = Phone(out[-1].start, e1, last.phoneme, last.word, last.word_index)
+        return out
+    scale = (e1 - s1) / max(e0 - s0, 1e-6)
+    return [Phone(s1 + (p.start - s0) * scale, s1 + (p.end - s0) * scale, p.phoneme, p.word, p.word_index)
+            for p in word]
+
+
+def _smoothed(env: np.ndarray, points: int = SMOOTH) -> np.ndarray:
+    """The dB envelope averaged (in power) over ``points`` neighbouring points."""
+    power = 10.0 ** (env / 10.0)
+    kernel = np.ones(points) / points
+    return 10.0 * np.log10(np.maximum(np.convolve(power, kernel, mode="same"), 1e-12))
+
+
+def evidence(samples: np.ndarray, rate: int) -> np.ndarray:
+    """How far the sound rises above its noise floor (dB) every HOP seconds: the larger of the
+    whole band's rise and that of the pre-emphasised (high-tilted) signal, each over its own floor
+    (5th percentile). Frication that room or white noise hides in the whole band still stands
+    out in the tilted one, and mains hum is all but gone from it."""
+    full = _smoothed(envelope(samples, rate))
+    tilted = np.empty_like(samples)
+    tilted[0] = 0.0
+    np.subtract(samples[1:], PRE_EMPHASIS * samples[:-1], out=tilted[1:])
+    tilted = _smoothed(envelope(tilted, rate))
+    return np.maximum(full - np.percentile(full, 5), tilted - np.percentile(tilted, 5))
+
+
+def _offset(level: np.ndarray, peak: int, hi: int, threshold: float) -> int | None:
+    """First point from ``peak`` on where the level stays below ``threshold`` for HOLD (or up to ``hi``)."""
+    below = level[peak:hi] < threshold
+    hold = int(HOLD / HOP)
+    runs = [(s, e) for s, e in _runs(below) if e - s >= hold or peak + e == hi]
+    return peak + runs[0][0] if runs else None
+
+
+def _released(level: np.ndarray, off: int, hi: int, floor: float) -> int:
+    """Where a word that ends in a stop really ends: after the burst that may follow its silent
+    closure within BURST seconds of ``off`` (the last point above ``floor`` + 2 RISE_DB there)."""
+    end = min(off + int(BURST / HOP), hi)
+    loud = np.flatnonzero(level[off:end] >= floor + 2 * RISE_DB)
+    return off + int(loud[-1]) + 1 if len(loud) else off
+
+
+def _onset(level: np.ndarray, lo: int, peak: int, threshold: float) -> int | None:
+    """Last point before ``peak`` where the level has stayed below ``threshold`` for HOLD."""
+    below = level[lo:peak + 1] < threshold
+    hold = int(HOLD / HOP)
+    runs = [(s, e) for s, e in _runs(below) if e - s >= hold or s == 0]
+    return lo + runs[-1][1] if runs else None
 
 
 def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> list[Phone]:
@@ -78,9 +149,9 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     words = _words(phones)
     if not words:
         return list(phones)
-    env = envelope(samples, rate)
-    quiet = env < float(np.percentile(env, 5)) + RISE_DB
-    n = len(env)
+    level = evidence(samples, rate)
+    n = len(level)
+    quiet_floor = float(np.percentile(level, 5))
     duration = phones[-1].end
 
     def index(t: float) -> int:
@@ -89,24 +160,68 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     def time(i: int) -> float:
         return i * HOP + WINDOW / 2
 
-    # the first word starts where the leading quiet stretch ends (if there is one)
-    lo, hi = 0, index(words[0][0].end - MIN_PHONE)
-    runs = _runs(quiet[lo:hi])
-    if runs and runs[0][0] == 0 and hi > lo:
-        words[0] = _with_edges(words[0], start=max(time(lo + runs[0][1]), 0.0))
+    def peak_in(t0: float, t1: float) -> int:
+        a, b = index(t0), max(index(t1), index(t0) + 1)
+        return a + int(np.argmax(level[a:b])) if b <= n else max(n - 1, 0)
+
+    def last_peak(word: list[Phone]) -> int:
+        """The loudest point of the word's last phone, or of its last REACH seconds if that is
+        where PocketSphinx put it too late (into the pause)."""
+        return peak_in(max(word[0].start, min(word[-1].start, word[-1].end - REACH)), word[-1].end)
+
+    def first_peak(word: list[Phone]) -> int:
+        return peak_in(word[0].start, min(word[-1].end, max(word[0].end, word[0].start + REACH)))
+
+    def threshold(peak: int, floor: float) -> float:
+        return floor + max(RISE_DB, EDGE_SHARE * (level[peak] - floor))
+
+    def _pause_between(wa: list[Phone], wb: list[Phone]) -> tuple[float, float] | None:
+        """The pause between one word and the next, if the sound has one: (its start, its end)."""
+        a, b = wa[-1], wb[0]
+        pa, pb = last_peak(wa), first_peak(wb)
+        if not pa < pb:
+            return None
+        floor = float(np.percentile(level[pa:pb + 1], FLOOR_PERCENTILE))
+        off = _offset(level, pa, pb, threshold(pa, floor))
+        on = _onset(level, pa, pb, threshold(pb, floor))
+        if off is None or on is None or floor > quiet_floor + RISE_DB:
+            return None
+        if a.phoneme in STOPS:
+            off = min(_released(level, off, on, floor), on)
+        if b.start - a.end >= SHORT_GAP:
+            shortest = SHORT_GAP
+        elif floor > quiet_floor + RISE_DB / 2:         # not silent enough to overrule PocketSphinx
+            return None
+        else:                   # a stop's closure can be as quiet as a pause, other sounds cannot
+            shortest = CLOSURE_GAP if a.phoneme in STOPS or b.phoneme in STOPS else MIN_GAP
+        return (time(off), time(on)) if (on - off) * HOP >= shortest else None
+
+    # before the first word and after the last, the pause reaches the recording's ends
+    peak = first_peak(words[0])
+    if 0 < peak < n:
+        floor = float(np.percentile(level[:max(peak, 1)], FLOOR_PERCENTILE))
+        at = _onset(level, 0, peak, threshold(peak, floor))
+        if at is not None and at > 0:
+            words[0] = _with_edges(words[0], start=time(at))
     for k in range(len(words) - 1):
         a, b = words[k], words[k + 1]
-        lo, hi = index(a[-1].start + MIN_PHONE), index(b[0].end - MIN_PHONE)
-        runs = [(e - s, s, e) for s, e in _runs(quiet[lo:hi])] if hi > lo else []
-        shortest = SHORT_GAP if b[0].start - a[-1].end >= SHORT_GAP else MIN_GAP
-        if runs and max(runs)[0] * HOP >= shortest:
-            _, s, e = max(runs)
-            words[k] = _with_edges(a, end=time(lo + s))
-            words[k + 1] = _with_edges(b, start=time(lo + e))
-    lo, hi = index(words[-1][-1].start + MIN_PHONE), n
-    runs = _runs(quiet[lo:hi])
-    if runs and runs[-1][1] == hi - lo and hi > lo:
-        words[-1] = _with_edges(words[-1], end=min(time(lo + runs[-1][0]), duration))
+        gap = _pause_between(a, b)
+        if gap is not None:
+            words[k] = _with_edges(a, end=gap[0])
+            words[k + 1] = _with_edges(b, start=gap[1])
+        elif 0 < b[0].start - a[-1].end < KEEP_GAP:        # no pause here: the words meet half-way
+            middle = (a[-1].end + b[0].start) / 2
+            words[k] = _with_edges(a, end=middle)
+            words[k + 1] = _with_edges(b, start=middle)
+    last = words[-1][-1]
+    peak = last_peak(words[-1])
+    if peak < n - 1:
+        floor = float(np.percentile(level[peak:], FLOOR_PERCENTILE))
+        at = _offset(level, peak, n, threshold(peak, floor))
+        if at is not None and last.phoneme in STOPS:
+            at = _released(level, at, n, floor)
+        if at is not None:
+            words[-1] = _with_edges(words[-1], end=min(time(at), duration))
     out: list[Phone] = []
     t = 0.0
     for word in words:
