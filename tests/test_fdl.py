@@ -113,9 +113,9 @@ def test_bad_viseme_and_main_fields(write_file):
         load_scene(write_file("m2.fdl", 'FDL = {eyeScript = "eyes.sb"}'))
     with pytest.raises(FDLScriptError, match="file not found: nowhere.sb"):
         load_scene(write_file("m3.fdl", 'FDL = {expressionScript = "nowhere.sb"}'))
-    with pytest.raises(FDLScriptError, match="speakSound and speakText go together"):
-        write_file("a.wav", "x")
-        load_scene(write_file("m4.fdl", 'FDL = {speakSound = "a.wav", speakText = "none"}'))
+    with pytest.raises(FDLScriptError, match="speakText needs a speakSound"):
+        write_file("a.txt", "hello")
+        load_scene(write_file("m4.fdl", 'FDL = {speakSound = "none", speakText = "a.txt"}'))
     with pytest.raises(FDLScriptError, match="no 'FDL"):
         load_scene(write_file("m5.fdl", "x = 1"))
     with pytest.raises(FDLScriptError) as info:

@@ -9,7 +9,9 @@ Storyboard files define ``expressions = {...}``, ``eyes = {...}`` or a viseme sc
 ``Sentence = {...}``; the main file may also define them inline. ``"none"`` means absent; paths
 are relative to the FDL file. Every file runs in its own :class:`~.sandbox.Sandbox`.
 
-Fields beyond the paper's: ``visemeScript`` (a viseme script instead of speech), ``fps``,
+Fields beyond the paper's: ``speakTiming`` (the mouth's timing from a Rhubarb, Papagayo/Moho or
+Praat TextGrid file, with or without ``speakSound``), ``speakText = "none"`` beside a
+``speakSound`` (the words are recognised), ``visemeScript`` (a viseme script instead of speech), ``fps``,
 ``seed``, ``blending`` (``"coarticulation"`` or ``"linear"``), ``expressionDatabase`` (extra JSON
 emotional databases), and ``head = "none"`` to switch the idle head motion off.
 """
@@ -30,16 +32,17 @@ BLENDINGS = ("coarticulation", "linear")
 HEAD_MODES = ("default", "none")
 
 _ALIASES = {"speechSound": "speakSound", "speechText": "speakText"}
-_FIELDS = ("speakSound", "speakText", "expressionScript", "eyesScript", "visemeScript", "head",
+_FIELDS = ("speakSound", "speakText", "speakTiming", "expressionScript", "eyesScript", "visemeScript", "head",
            "output", "fps", "seed", "blending", "expressionDatabase")
 
 
 @dataclass
 class Speech:
-    """A recording and its transcript."""
+    """A recording and its transcript (None: recognised), or a timing file (recording optional)."""
 
-    sound: Path
-    text: Path
+    sound: Path | None
+    text: Path | None
+    timing: Path | None = None
 
 
 @dataclass
@@ -170,8 +173,9 @@ def load_scene(path: str | os.PathLike, expression_names: set[str] | None = None
 
     sound = _file_field(table, "speakSound", base, path)
     text = _file_field(table, "speakText", base, path)
-    if (sound is None) != (text is None):
-        raise FDLScriptError("speakSound and speakText go together: give both or set both to \"none\"", path)
+    timing = _file_field(table, "speakTiming", base, path)
+    if text is not None and sound is None:
+        raise FDLScriptError("speakText needs a speakSound (the recording it transcribes)", path)
 
     raw, where = _storyboard(_file_field(table, "expressionScript", base, path), main, path, "expressions")
     expressions = parse_expressions(raw, expression_names, where) if raw is not None else []
@@ -194,5 +198,5 @@ def load_scene(path: str | os.PathLike, expression_names: set[str] | None = None
     if output_path.suffix.lower() != ".fap":
         output_path = output_path.with_name(output_path.name + ".fap")
     return Scene(path=path, output=output_path, fps=fps, seed=_number_field(table, "seed", path, 0, int),
-                 speech=Speech(sound, text) if sound else None, expressions=expressions, eyes=eyes,
+                 speech=Speech(sound, text, timing) if sound or timing else None, expressions=expressions, eyes=eyes,
                  visemes=visemes, blending=blending, head=head, databases=db_paths)

@@ -128,7 +128,11 @@ def format_scene(scene, where: Path) -> str:
 
     fields: list[tuple[str, object]] = []
     if scene.speech is not None:
-        fields += [("speakSound", rel(scene.speech.sound)), ("speakText", rel(scene.speech.text))]
+        speech = scene.speech
+        fields += [(name, rel(value) if value is not None else "none") for name, value in
+                   (("speakSound", speech.sound), ("speakText", speech.text))]
+        if speech.timing is not None:
+            fields.append(("speakTiming", rel(speech.timing)))
     fields += [("head", scene.head), ("output", rel(scene.output)), ("fps", scene.fps),
                ("seed", int(scene.seed)), ("blending", scene.blending)]
     lines = ["-- Written by fdl_addon's storyboard editor from " + scene.path.name + ".", "FDL = {"]

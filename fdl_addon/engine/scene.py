@@ -23,7 +23,9 @@ def mouth_module(scene: Scene) -> FapModule | None:
     if scene.speech is not None:
         from .lipsync import LipSyncModule
 
-        return LipSyncModule(scene.speech.sound, scene.speech.text, blending=scene.blending)
+        speech = scene.speech
+        return LipSyncModule(speech.sound, speech.text, blending=scene.blending, timing=speech.timing,
+                             timing_fps=scene.fps)
     if scene.visemes:
         if scene.blending == "linear":
             from .visemes import VisemeModule

@@ -1,11 +1,13 @@
-"""The ``align`` subcommand: speech + transcript -> phoneme TSV (and optionally a viseme script).
+"""The ``align`` subcommand: speech (+ transcript) -> phoneme TSV (and optionally a viseme script).
 
-``python -m fdl_addon.engine align SPEECH.wav TRANSCRIPT.txt --phonemes OUT.tsv [--visemes OUT.lua]
-[--fps 25]``. The TSV has the header ``start end phoneme word`` (tab-separated), one row per
-phoneme, seconds with millisecond precision, ARPAbet without stress digits, ``SIL`` for silence,
-the transcript word in its own spelling (empty for silence); UTF-8. The viseme script is the FDL
-``Sentence = {...}`` table at ``--fps``. Both are written atomically, and only after the
-alignment succeeded. A transcript that does not match the audio gives a warning, not an error.
+``python -m fdl_addon.engine align SPEECH [TRANSCRIPT.txt] --phonemes OUT.tsv [--visemes OUT.lua]
+[--fps 25]``. SPEECH is a WAV, FLAC, OGG or MP3 file; without a transcript the words are recognised
+first (PocketSphinx's US-English model). The TSV has the header ``start end phoneme word`` (tab-
+separated), one row per phoneme, seconds with millisecond precision, ARPAbet without stress digits,
+``SIL`` for silence, the transcript word in its own spelling (empty for silence); UTF-8. The viseme
+script is the FDL ``Sentence = {...}`` table at ``--fps``. Both are written atomically, and only
+after the alignment succeeded. A transcript that does not match the audio gives a warning, not an
+error.
 """
 
 from __future__ import annotations
@@ -56,7 +58,7 @@ def cmd_align(args) -> int:
     for out in outputs:
         _check_output(out)
     for given in (args.speech, args.transcript):
-        if not Path(given).is_file():
+        if given is not None and not Path(given).is_file():
             raise FDLInputError("file not found", given)
     alignment = align_files(args.speech, args.transcript)
     tsv = format_tsv(alignment)
@@ -78,9 +80,11 @@ def cmd_align(args) -> int:
 def add_align_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``align`` on an argparse subparsers object."""
     parser = subparsers.add_parser("align", help="align speech with its transcript (phonemes, visemes)",
-                                   description="Force-align a speech recording with its transcript.")
-    parser.add_argument("speech", metavar="SPEECH.wav", help="the recording (PCM or float WAV)")
-    parser.add_argument("transcript", metavar="TRANSCRIPT.txt", help="what is said, as plain text")
+                                   description="Force-align a speech recording with its transcript "
+                                               "(or with the words recognised in it).")
+    parser.add_argument("speech", metavar="SPEECH", help="the recording (WAV, FLAC, OGG, MP3)")
+    parser.add_argument("transcript", metavar="TRANSCRIPT.txt", nargs="?",
+                        help="what is said, as plain text (left out: the words are recognised)")
     parser.add_argument("--phonemes", required=True, metavar="OUT.tsv", help="phoneme table to write")
     parser.add_argument("--visemes", metavar="OUT.lua", help="also write the FDL viseme script")
     parser.add_argument("--fps", type=_fps, default=25.0, help="frame rate of the viseme script (25)")

@@ -1,8 +1,12 @@
 """The Lip-Sync module: a speech recording and its transcript -> a mouth Track (FapModule).
 
 The paper's Lip Synchronisation Module (its section 3.1) with PocketSphinx in place of the CSLU
-Toolkit: align once (cached per instance), map phonemes to visemes, then either blend with
-coarticulation (default) or reproduce the paper's linear interpolation between viseme keys by going
+Toolkit. The timing comes from one of: forced alignment of the transcript (``text``), recognition
+and alignment of the recording alone (``text=None``), or a timing file made by another tool
+(``timing``: Rhubarb, Papagayo/Moho, Praat TextGrid; see :mod:`.timing`), lasting at least as long
+as the recording if there is one. ``nudges`` (word index -> start in seconds) then move words, as a
+user dragging word markers would. Align once (cached per instance), map phonemes to visemes, then
+either blend with coarticulation (default) or reproduce the paper's linear interpolation between viseme keys by going
 through the same viseme script a user could save and edit. Either way the Track's ``override`` pins
 the lips at every p/b/m (and the lower lip at every f/v), so an expression's open mouth cannot keep
 them apart after synchronisation.
@@ -20,32 +24,48 @@ from ..storyboard import VisemeEntry
 from ..track import Track
 from ..visemes import VisemeModule, viseme_table
 from .align import align_files
+from .audio import read_audio
 from .coarticulation import entry_segments, frame_times, lip_override, mouth_track
 from .phonemes import Segment, viseme_segments
 from .script import n_frames_for, viseme_entries
 from .timeline import Alignment
+from .timing import read_timing
 
 BLENDINGS = ("coarticulation", "linear")
 
 
 class LipSyncModule:
-    """Mouth FAPs for speech: ``LipSyncModule(sound, text, blending="coarticulation")``."""
+    """Mouth FAPs for speech: ``LipSyncModule(sound, text, blending="coarticulation")`` (see the
+    module doc for ``text=None``, ``timing`` and ``nudges``)."""
 
-    def __init__(self, sound: str | os.PathLike, text: str | os.PathLike, blending: str = "coarticulation",
-                 table: np.ndarray | None = None):
+    def __init__(self, sound: str | os.PathLike | None, text: str | os.PathLike | None = None,
+                 blending: str = "coarticulation", table: np.ndarray | None = None,
+                 timing: str | os.PathLike | None = None, timing_fps: float = 24.0,
+                 nudges: dict[int, float] | None = None):
         if blending not in BLENDINGS:
             raise FDLInputError(f"unknown blending {blending!r} (use {' or '.join(map(repr, BLENDINGS))})")
-        self.sound = Path(sound)
-        self.text = Path(text)
+        if sound is None and timing is None:
+            raise FDLInputError("lip sync needs a recording or a timing file")
+        self.sound = None if sound is None else Path(sound)
+        self.text = None if text is None else Path(text)
+        self.timing = None if timing is None else Path(timing)
+        self.timing_fps = timing_fps
+        self.nudges = dict(nudges or {})
         self.blending = blending
         self.table = viseme_table() if table is None else table
         self._alignment: Alignment | None = None
 
     @property
     def alignment(self) -> Alignment:
-        """The phoneme timeline (aligned on first use, then cached)."""
+        """The phoneme timeline (aligned or read on first use, then cached), nudges applied."""
         if self._alignment is None:
-            self._alignment = align_files(self.sound, self.text)
+            if self.timing is not None:
+                found = read_timing(self.timing, self.timing_fps)
+                if self.sound is not None:
+                    found = found.padded(read_audio(self.sound).duration)
+            else:
+                found = align_files(self.sound, self.text)
+            self._alignment = found.nudged(self.nudges) if self.nudges else found
         return self._alignment
 
     @property

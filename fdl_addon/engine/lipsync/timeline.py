@@ -1,4 +1,4 @@
-"""The result of an alignment: phonemes in time, each tied to its transcript word."""
+"""The result of an alignment: phonemes in time, each tied to its transcript word; word nudges."""
 
 from __future__ import annotations
 
@@ -34,3 +34,62 @@ class Alignment:
                 span = spans.setdefault(p.word_index, [p.word, p.start, p.end])
                 span[2] = p.end
         return [(i, w, s, e) for i, (w, s, e) in sorted(spans.items())]
+
+    def padded(self, duration: float) -> Alignment:
+        """The same timeline lasting at least ``duration`` seconds (silence added at the end)."""
+        if duration <= self.duration + 1e-6:
+            return self
+        phones = list(self.phones)
+        if phones and phones[-1].phoneme == SIL:
+            phones[-1] = Phone(phones[-1].start, duration, SIL)
+        else:
+            phones.append(Phone(self.duration, duration, SIL))
+        return Alignment(tuple(phones), duration, self.warnings)
+
+    def nudged(self, starts: dict[int, float]) -> Alignment:
+        """The timeline with words moved: ``{word index: new start in seconds}``. A moved word keeps
+        its length and phones; it cannot pass its neighbours (as placed after their own nudges) nor
+        leave the recording, and is squeezed if the room left is shorter than it. Unknown indices
+        are ignored, so nudges saved for one bake survive a transcript edit elsewhere."""
+        spans = {i: (s, e) for i, _, s, e in self.words()}
+        order = sorted(spans)
+        moved = dict(spans)
+        for k, i in enumerate(order):
+            s, e = moved[i]
+            if i in starts:
+                s, e = float(starts[i]), float(starts[i]) + (e - s)
+            lo = moved[order[k - 1]][1] if k else 0.0
+            s = max(s, lo)
+            e = max(e, s)
+            if k + 1 < len(order):
+                nxt = order[k + 1]
+                hi = starts[nxt] if nxt in starts else spans[nxt][0]
+                e = min(e, max(hi, s))
+            e = min(e, self.duration)
+            s = min(s, e)
+            moved[i] = (s, e)
+        if moved == spans:
+            return self
+        words: list[Phone] = []
+        for p in self.phones:
+            if p.word_index < 0:                  # speech outside any word (imported timing) stays put
+                if p.phoneme != SIL:
+                    words.append(p)
+                continue
+            (s0, e0), (s1, e1) = spans[p.word_index], moved[p.word_index]
+            scale = (e1 - s1) / (e0 - s0) if e0 > s0 else 0.0
+            words.append(Phone(s1 + (p.start - s0) * scale, s1 + (p.end - s0) * scale, p.phoneme, p.word,
+                               p.word_index))
+        phones: list[Phone] = []
+        t = 0.0
+        for p in sorted(words, key=lambda q: q.start):
+            start = max(p.start, t)
+            if p.end - start < 1e-6:
+                continue
+            if start - t > 1e-6:
+                phones.append(Phone(t, start, SIL))
+            phones.append(Phone(start, p.end, p.phoneme, p.word, p.word_index))
+            t = p.end
+        if self.duration - t > 1e-6:
+            phones.append(Phone(t, self.duration, SIL))
+        return Alignment(tuple(phones), self.duration, self.warnings)
