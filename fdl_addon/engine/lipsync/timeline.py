@@ -48,9 +48,10 @@ class Alignment:
 
     def nudged(self, starts: dict[int, float]) -> Alignment:
         """The timeline with words moved: ``{word index: new start in seconds}``. A moved word keeps
-        its length and phones; it cannot pass its neighbours (as placed after their own nudges) nor
-        leave the recording, and is squeezed if the room left is shorter than it. Unknown indices
-        are ignored, so nudges saved for one bake survive a transcript edit elsewhere."""
+        its length and phones; it cannot pass its neighbours nor leave the recording: pushed against
+        a word it stops there, and is squeezed if the room left is shorter than it (a word moved
+        against one that was not stops at it; one that was not moved is never pushed). Unknown
+        indices are ignored, so nudges saved for one bake survive a transcript edit elsewhere."""
         spans = {i: (s, e) for i, _, s, e in self.words()}
         order = sorted(spans)
         moved = dict(spans)
@@ -59,14 +60,14 @@ class Alignment:
             if i in starts:
                 s, e = float(starts[i]), float(starts[i]) + (e - s)
             lo = moved[order[k - 1]][1] if k else 0.0
-            s = max(s, lo)
-            e = max(e, s)
-            if k + 1 < len(order):
-                nxt = order[k + 1]
-                hi = starts[nxt] if nxt in starts else spans[nxt][0]
-                e = min(e, max(hi, s))
-            e = min(e, self.duration)
-            s = min(s, e)
+            if s < lo:                                    # pushed against the word before
+                s, e = lo, e + (lo - s)
+            hi = self.duration
+            if k + 1 < len(order) and (i in starts or order[k + 1] not in starts):
+                nxt = order[k + 1]                        # (a word left alone is not moved by the next one's nudge)
+                hi = min(hi, max(starts.get(nxt, spans[nxt][0]), lo))
+            if e > hi:                                    # ... or the word after: back off, then squeeze
+                s, e = max(lo, s - (e - hi)), hi
             moved[i] = (s, e)
         if moved == spans:
             return self
