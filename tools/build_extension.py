@@ -29,7 +29,9 @@ EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 # The dependencies bundled as wheels, pinned to the versions the tests run against. OpenCV stays
 # at 4.11: 4.12 needs numpy 2, and Blender 4.5 and 5.0 ship numpy 1.26. pocketsphinx's own
 # dependency (sounddevice) serves live microphone input only, which the add-on never uses.
-REQUIREMENTS = ("lupa==2.8", "opencv-contrib-python-headless==4.11.0.86", "pocketsphinx==5.1.1")
+# soundfile's wheels carry libsndfile; cffi and pycparser are what it needs to load it.
+REQUIREMENTS = ("lupa==2.8", "opencv-contrib-python-headless==4.11.0.86", "pocketsphinx==5.1.1",
+                "soundfile==0.14.0", "cffi==2.1.1", "pycparser==3.12")
 
 # Blender platform -> the wheel platform tags pip may pick for it. pip extends a macOS tag to the
 # older macOS releases itself; manylinux tags are listed one by one (Blender needs glibc 2.28).
@@ -110,7 +112,8 @@ def download_wheels(cache: Path, platforms: list[str]) -> dict[str, list[Path]]:
             name, version = requirement.split("==")
             prefix = f"{name.replace('-', '_').lower()}-{version}-"
             matches = [w for w in dest.glob("*.whl")
-                       if w.name.lower().startswith(prefix) and platform in wheel_platforms(w)]
+                       if w.name.lower().startswith(prefix)
+                       and (platform in wheel_platforms(w) or not wheel_platforms(w))]    # or pure
             if not matches:
                 raise BuildError(f"pip downloaded no {requirement} wheel for {platform} into {dest}")
             wheels.append(max(matches))
