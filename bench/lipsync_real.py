@@ -22,7 +22,8 @@ regions 3-4) and over all:
 
 Then audio-only (no transcript: words recognised first) on the clean set: word error rate and the
 same frame figures; and the speed: one ``align`` command on a ~3 s line in a fresh process, and
-the same line with PocketSphinx alone in a fresh process (median of 3 each); lines aligned one after
+the same line with PocketSphinx alone in a fresh process (median of 3 each, bytecode compiled
+beforehand as in an installed package); lines aligned one after
 another in one process (seconds per line, both); and a 10-minute recording made of the set's
 utterances joined by pauses (real-time factor, and PocketSphinx alone on the same utterances one by
 one, as it cannot take ten minutes at once).
@@ -38,6 +39,7 @@ within 20 % of those; one call on a 3 s line no slower than PocketSphinx alone; 
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import statistics
 import subprocess
@@ -217,7 +219,7 @@ class Tally:
     def line(self) -> str:
         if not self.frames:
             return "nothing aligned"
-        parts = [f"aligned {self.aligned}/{self.utterances}"]
+        parts = [f"aligned {self.aligned}/{self.utterances}"] if self.utterances else []
         if self.end_errors:
             err, bp, fin = np.array(self.end_errors), np.array(self.before_pause), np.array(self.final)
             parts += [f"missing {self.missing}/{self.words}",
@@ -373,12 +375,17 @@ print(len(list(dec.get_alignment())))
 """
 
 
-def fresh_process_seconds(command: list[str], times: int = 3) -> float:
+def fresh_process_seconds(command: list[str], cache: Path, times: int = 3) -> float:
+    """Median wall time of ``command`` in a fresh process, after one untimed run that compiles the
+    bytecode (into ``cache``, as an installed package has it), so both sides start alike."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPYCACHEPREFIX"] = str(cache)
     out = []
-    for _ in range(times):
+    for k in range(times + 1):
         t = time.perf_counter()
-        subprocess.run(command, check=True, capture_output=True, cwd=REPO)
-        out.append(time.perf_counter() - t)
+        subprocess.run(command, check=True, capture_output=True, cwd=REPO, env=env)
+        if k:
+            out.append(time.perf_counter() - t)
     return statistics.median(out)
 
 
@@ -389,9 +396,10 @@ def run_speed(utts: list[Utterance], folder: Path, aligner: Aligner, dec) -> Non
     line = min(utts, key=lambda u: abs(u.duration - 3.0) + (0 if "-" not in u.text else 10))
     wav, txt = folder / f"{line.name}.wav", folder / f"{line.name}.txt"
     with tempfile.TemporaryDirectory() as tmp:
+        cache = Path(tmp) / "pycache"
         ours = fresh_process_seconds([sys.executable, "-m", "fdl_addon.engine", "align", str(wav), str(txt),
-                                      "--phonemes", str(Path(tmp) / "out.tsv")])
-        alone = fresh_process_seconds([sys.executable, "-c", _SPHINX_ALONE, str(wav), str(txt)])
+                                      "--phonemes", str(Path(tmp) / "out.tsv")], cache)
+        alone = fresh_process_seconds([sys.executable, "-c", _SPHINX_ALONE, str(wav), str(txt)], cache)
         print(f"\n== speed\n  one call on a {line.duration:.1f} s line, fresh process (median of 3): "
               f"align {ours:.2f} s, PocketSphinx alone {alone:.2f} s")
         t = time.perf_counter()

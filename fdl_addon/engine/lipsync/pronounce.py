@@ -4,7 +4,7 @@ Dictionary words get all their CMU pronunciations (ARPAbet, no stress marks). A 
 lacks is, in this order: spelled out letter by letter if written in capitals or vowel-less
 (``FDL``, ``mpg``); split into a known stem plus common prefixes/suffixes (``lipsyncing`` ->
 ``lip`` ``sync`` ``ing``) or into two known words; otherwise converted by our context-sensitive
-English spelling rules (:data:`_RULES`, first match wins, ``#`` marks the word boundary, ``V``/``C``
+English spelling rules (:data:`_RULE_TEXT`, first match wins, ``#`` marks the word boundary, ``V``/``C``
 a vowel/consonant letter). The result only needs to be close enough for the aligner to place the
 word and for the mouth to make the right shapes.
 """
@@ -72,7 +72,9 @@ def _context(pattern: str) -> str:
     return pattern.replace("V", "[aeiouy]").replace("C", "[bcdfghjklmnpqrstvwxz]")
 
 
-def _parse_rules(text: str) -> dict[str, list]:
+@lru_cache(maxsize=1)
+def _rules(text: str = _RULE_TEXT) -> dict[str, list]:
+    """The spelling rules compiled, by first letter (on first use: most lines never need them)."""
     rules: dict[str, list] = {}
     for item in re.split(r"[;\n]", text):
         if not item.strip():
@@ -83,9 +85,6 @@ def _parse_rules(text: str) -> dict[str, list]:
                  tuple(p for p in phones if p != "-"))
         rules.setdefault(letters[0], []).append(entry)
     return rules
-
-
-_RULES = _parse_rules(_RULE_TEXT)
 
 
 def _dictionary_path() -> Path:
@@ -155,7 +154,7 @@ def letter_to_sound(word: str) -> tuple[str, ...]:
     phones: list[str] = []
     i = 1
     while i < len(text) - 1:
-        for letters, left, right, out in _RULES.get(text[i], ()):
+        for letters, left, right, out in _rules().get(text[i], ()):
             if not text.startswith(letters, i):
                 continue
             after = i + len(letters)
