@@ -15,8 +15,10 @@ pause never gets back down to the floor:
 - between two words the stretch from offset to onset is a pause only where it gets down to the
   recording's floor and lasts ``SHORT_GAP`` where PocketSphinx put a pause, else ``MIN_GAP`` --
   ``CLOSURE_GAP`` next to a stop, whose closure is as silent as a pause (TIMIT closures: median
-  50 ms, 99 % under 120 ms; labelled pauses 63 ms and up). Where there is none, a short
-  PocketSphinx pause (under ``KEEP_GAP``) is closed, the words meeting half-way.
+  50 ms, 99 % under 120 ms; labelled pauses 63 ms and up) -- and ``NOISY_GAP`` in a noisy
+  recording (speech peaks less than ``NOISY_RANGE`` above the floor), where weak consonants sink
+  into the noise as closures do. Where there is none, a short PocketSphinx pause (under
+  ``KEEP_GAP``) is closed, the words meeting half-way.
 - the first word starts at the last onset before it, the last word ends at the first offset after.
 
 A word whose edge moves past its edge phone is stretched or squeezed as a whole. Developed on
@@ -41,6 +43,8 @@ PRE_EMPHASIS = 0.95          # y[n] = x[n] - 0.95 x[n-1]: +20 dB at 8 kHz agains
 MIN_GAP = 0.06               # shortest quiet stretch taken for a pause between words
 CLOSURE_GAP = 0.12           # ... next to a stop (longer than nearly every closure)
 SHORT_GAP = 0.03             # ... where PocketSphinx found a pause there too
+NOISY_RANGE = 35.0           # speech peaks less than this far above the floor: weak sounds and
+NOISY_GAP = 0.2              # closures sink into the noise alike, and only this long a stretch is a pause
 MIN_PHONE = 0.02             # shortest phone left after a move
 REACH = 0.1                  # the loudest point of a word's edge is sought this far into it
 BURST = 0.15                 # a final stop's burst comes this soon after its closure begins
@@ -152,6 +156,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     level = evidence(samples, rate)
     n = len(level)
     quiet_floor = float(np.percentile(level, 5))
+    noisy = float(np.percentile(level, 98)) - quiet_floor < NOISY_RANGE
     duration = phones[-1].end
 
     def index(t: float) -> int:
@@ -193,7 +198,10 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         elif floor > quiet_floor + RISE_DB / 2:         # not silent enough to overrule PocketSphinx
             return None
         else:                   # a stop's closure can be as quiet as a pause, other sounds cannot
-            shortest = CLOSURE_GAP if a.phoneme in STOPS or b.phoneme in STOPS else MIN_GAP
+            if noisy:
+                shortest = NOISY_GAP
+            else:
+                shortest = CLOSURE_GAP if a.phoneme in STOPS or b.phoneme in STOPS else MIN_GAP
         return (time(off), time(on)) if (on - off) * HOP >= shortest else None
 
     # before the first word and after the last, the pause reaches the recording's ends
