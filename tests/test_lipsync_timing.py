@@ -181,3 +181,19 @@ def test_nudged_word_moves_with_its_phones_and_keeps_order():
 def test_module_applies_nudges_on_every_bake():
     module = LipSyncModule(None, timing=DATA / "hello_mom.TextGrid", nudges={1: 0.8})
     assert [round(s, 3) for _, _, s, _ in module.alignment.words()] == [0.2, 0.8]
+
+
+def test_written_scene_keeps_timing_and_recognised_text(tmp_path):
+    """The storyboard editor's rewrite of a scene keeps speakTiming and speakText = "none"."""
+    from fdl_addon.engine.fdl import load_scene
+    from fdl_addon.engine.fdlwrite import format_scene
+
+    (tmp_path / "line.TextGrid").write_bytes((DATA / "hello_mom.TextGrid").read_bytes())
+    subprocess.run(["sox", "-n", "-r", "16000", "-b", "16", str(tmp_path / "line.wav"), "synth", "1.0", "sine", "220"],
+                   check=True)
+    main = tmp_path / "main.fdl"
+    main.write_text('FDL = {speakSound = "line.wav", speakText = "none", speakTiming = "line.TextGrid"}\n')
+    copy = tmp_path / "copy.fdl"
+    copy.write_text(format_scene(load_scene(main), copy))
+    speech = load_scene(copy).speech
+    assert (speech.sound, speech.text, speech.timing) == (tmp_path / "line.wav", None, tmp_path / "line.TextGrid")
