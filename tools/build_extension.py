@@ -32,8 +32,10 @@ EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 # with every call the add-on makes (Haar cascades, FaceDetectorYN, video decoding; no contrib
 # module), and 4.11 is the newest whose one abi3 wheel runs on both numpy 1.26 (Blender 4.5) and
 # numpy 2 (Blender 5.x). pocketsphinx's own dependency (sounddevice) serves live microphone input
-# only, which the add-on never uses.
-REQUIREMENTS = ("lupa==2.8", "opencv-python-headless==4.11.0.86", "pocketsphinx==5.1.1")
+# only, which the add-on never uses. soundfile's wheels carry libsndfile; cffi and pycparser are what
+# it needs to load it.
+REQUIREMENTS = ("lupa==2.8", "opencv-python-headless==4.11.0.86", "pocketsphinx==5.1.1",
+                "soundfile==0.14.0", "cffi==2.1.1", "pycparser==3.12")
 #: The Pythons of the supported Blenders: 4.5 LTS embeds 3.11, 5.1 to 5.3 embed 3.13.
 PYTHON_VERSIONS = ("3.11", "3.13")
 #: What goes into ``fdl_addon/assets/``: folder there -> (repository folder, file patterns).
@@ -139,7 +141,8 @@ def _download_for(dest: Path, platform: str, python: str, wheels: set[Path]) -> 
         name, version = requirement.split("==")
         prefix = f"{name.replace('-', '_').lower()}-{version}-"
         matches = [w for w in dest.glob("*.whl")
-                   if w.name.lower().startswith(prefix) and platform in wheel_platforms(w)
+                   if w.name.lower().startswith(prefix)
+                   and (platform in wheel_platforms(w) or not wheel_platforms(w))      # or pure
                    and {python, "3"} & set(wheel_python_versions([w]))]
         if not matches:
             raise BuildError(f"pip downloaded no {requirement} wheel for {platform} on Python {python} into {dest}")

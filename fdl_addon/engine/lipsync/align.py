@@ -21,12 +21,12 @@ import numpy as np
 
 from ..errors import AudioError
 from ..limits import MAX_SCENE_SECONDS, check_words
-from .audio import Audio, pcm_gain, read_header, read_wav
+from .audio import Audio, audio_of, duration, pcm_gain, read_audio
 from .chunking import FRAME, MAX_CHUNK, Activity, activity
-from .decoder import MIN_PHONE_FRAMES, Token, tokens_of
+from .decoder import BEAMS, MIN_PHONE_FRAMES, Token, decoder, tokens_of
 from .longform import align_blocks
 from .refine import refine_pause_edges
-from .text import Word, read_transcript
+from .text import Word, normalise, read_transcript
 from .timeline import SIL, Alignment, Phone
 
 #: Mean PocketSphinx phone score per frame below which the words fit the sound poorly.
@@ -155,19 +155,43 @@ def _mismatch(phones: list[Phone], act: Activity, scores, tokens) -> list[str]:
     return problems
 
 
-def align_files(sound: str | os.PathLike, text: str | os.PathLike) -> Alignment:
-    """Read a WAV and its transcript and align them (AudioError / FDLInputError for bad files).
-    Recordings over the scene limit, and transcripts longer than the recording could hold, are
-    refused before anything is decoded."""
-    header = read_header(sound)
-    seconds = header.n_frames / header.rate
+class Aligner:
+    """Aligns many lines in one process with the model loaded once (at construction):
+
+    ``Aligner().align(speech, transcript=None, rate=None)`` -> :class:`Alignment`. ``speech`` is a
+    file name (WAV, FLAC, OGG, MP3, ...), an :class:`Audio`, or an array of samples at ``rate`` Hz;
+    ``transcript`` the text said, a path to a transcript file, or None to recognise the words first
+    (:mod:`.recognise`). Words, phonemes and their times: ``alignment.words()``, ``.phones``."""
+
+    def __init__(self):
+        decoder(BEAMS[0])
+
+    def align(self, speech, transcript: str | os.PathLike | None = None, rate: int | None = None) -> Alignment:
+        if isinstance(speech, Audio):
+            audio = speech
+        elif rate is not None:
+            audio = audio_of(speech, rate)
+        else:
+            audio = read_audio(speech)
+        if transcript is None:
+            from .recognise import recognise
+            return align(audio, recognise(audio), audio.path)
+        if isinstance(transcript, os.PathLike):
+            return align(audio, read_transcript(transcript), transcript)
+        return align(audio, normalise(transcript))
+
+
+def align_files(sound: str | os.PathLike, text: str | os.PathLike | None) -> Alignment:
+    """Read a recording and its transcript (None: recognise the words) and align them
+    (AudioError / FDLInputError for bad files). Recordings over the scene limit, and transcripts
+    longer than the recording could hold, are refused before anything is decoded."""
+    seconds = duration(sound)
     if seconds > MAX_SCENE_SECONDS:
         raise AudioError(f"the recording lasts {seconds:.0f} s; the limit is {MAX_SCENE_SECONDS} s", sound)
-    try:                                  # a first count before the (slower) normalisation
-        check_words(0, seconds, text, size=os.path.getsize(text))
-        check_words(len(Path(text).read_bytes().split()), seconds, text)
-    except OSError:
-        pass                              # read_transcript reports it
-    words = read_transcript(text)
-    check_words(len(words), seconds, text)
-    return align(read_wav(sound), words, text)
+    if text is not None:
+        try:                              # a first count before the (slower) normalisation
+            check_words(0, seconds, text, size=os.path.getsize(text))
+            check_words(len(Path(text).read_bytes().split()), seconds, text)
+        except OSError:
+            pass                          # read_transcript reports it
+    return Aligner().align(sound, None if text is None else Path(text))

@@ -1,12 +1,13 @@
-"""The ``align`` subcommand: speech + transcript -> phoneme TSV (and optionally a viseme script).
+"""The ``align`` subcommand: speech (+ transcript) -> phoneme TSV (and optionally a viseme script).
 
-``python -m fdl_addon.engine align SPEECH.wav TRANSCRIPT.txt --phonemes OUT.tsv [--visemes OUT.lua]
-[--fps 25]``. The TSV has the header ``start end phoneme word`` (tab-separated), one row per
-phoneme, seconds with millisecond precision, ARPAbet without stress digits, ``SIL`` for silence,
-the transcript word in its own spelling (empty for silence); UTF-8. The viseme script is the FDL
-``Sentence = {...}`` table at ``--fps``. Both locations are checked before the alignment starts,
-and both files are written together, all or nothing, only after the alignment succeeded. A
-transcript that does not match the audio gives a warning, not an error.
+``python -m fdl_addon.engine align SPEECH [TRANSCRIPT.txt] --phonemes OUT.tsv [--visemes OUT.lua]
+[--fps 25]``. SPEECH is a WAV, FLAC, OGG or MP3 file; without a transcript the words are recognised
+first (PocketSphinx's US-English model). The TSV has the header ``start end phoneme word`` (tab-
+separated), one row per phoneme, seconds with millisecond precision, ARPAbet without stress digits,
+``SIL`` for silence, the transcript word in its own spelling (empty for silence); UTF-8. The viseme
+script is the FDL ``Sentence = {...}`` table at ``--fps``. Both locations are checked before the
+alignment starts, and both files are written together, all or nothing, only after the alignment
+succeeded. A transcript that does not match the audio gives a warning, not an error.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ def cmd_align(args) -> int:
     if args.visemes:
         outputs.append(checks.output_file(args.visemes, "--visemes"))
     speech = checks.input_file(args.speech, "recording")
-    transcript = checks.input_file(args.transcript, "transcript")
+    transcript = checks.input_file(args.transcript, "transcript") if args.transcript is not None else None
     alignment = align_files(speech, transcript)
     tsv = format_tsv(alignment)
     script = None
@@ -60,9 +61,11 @@ def cmd_align(args) -> int:
 def add_align_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``align`` on an argparse subparsers object."""
     parser = subparsers.add_parser("align", help="align speech with its transcript (phonemes, visemes)",
-                                   description="Force-align a speech recording with its transcript.")
-    parser.add_argument("speech", metavar="SPEECH.wav", help="the recording (PCM or float WAV)")
-    parser.add_argument("transcript", metavar="TRANSCRIPT.txt", help="what is said, as plain text")
+                                   description="Force-align a speech recording with its transcript "
+                                               "(or with the words recognised in it).")
+    parser.add_argument("speech", metavar="SPEECH", help="the recording (WAV, FLAC, OGG, MP3)")
+    parser.add_argument("transcript", metavar="TRANSCRIPT.txt", nargs="?",
+                        help="what is said, as plain text (left out: the words are recognised)")
     parser.add_argument("--phonemes", required=True, metavar="OUT.tsv", help="phoneme table to write")
     parser.add_argument("--visemes", metavar="OUT.lua", help="also write the FDL viseme script")
     parser.add_argument("--fps", type=rate(0, 240), default=25.0, help="frame rate of the viseme script (25)")
