@@ -232,11 +232,11 @@ def _wav_bytes(rng: random.Random) -> bytes:
 
 
 def _run_wav(rng, workdir: Path, allow_slow: bool):
-    from fdl_addon.engine.lipsync.audio import read_wav
+    from fdl_addon.engine.lipsync.audio import read_audio
 
     path = workdir / "fuzz.wav"
     path.write_bytes(_wav_bytes(rng))
-    audio = read_wav(path)
+    audio = read_audio(path)
     if not (np.isfinite(audio.samples).all() and math.isfinite(audio.duration)):
         raise AssertionError("non-finite audio")
 
