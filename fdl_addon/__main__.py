@@ -2,6 +2,7 @@
 
     python -m fdl_addon bake (MAIN.fdl | FILE.fap) --rig RIG.blend [--object NAME] --out OUT.blend
                              [--render DIR] [--frames A:B:STEP] [--resolution WxH] [--engine ENGINE]
+                             [--viseme-gain X] [--expression-gain X] [--viseme-share X] [--smoothing S]
 
 The job is :mod:`fdl_addon.blender.headless`, which the extension's ``blender -c fdl`` command
 runs too. Exit status: 0 done, 2 bad input (one line on stderr saying what and where), 1 anything

@@ -5,8 +5,10 @@
 --out OUT.blend [--render DIR] [--frames A:B:STEP]`` (the ``bpy`` module) both end up in
 :func:`run_job`, which runs the operators' own :mod:`.pipeline`. The scene keeps its frame rate and
 range unless ``--fit-scene`` is given. ``--rig`` takes a ``.blend`` file to open or the name of an
-object (the head mesh or its armature) in the file already open. Exit codes: 0 done, 2 bad input
-(one line on stderr), 1 anything else.
+object (the head mesh or its armature) in the file already open. ``--viseme-gain``,
+``--expression-gain``, ``--viseme-share`` and ``--smoothing`` override the FDL scene's look controls
+(:data:`~fdl_addon.engine.look.LOOK_FIELDS`), as the panel's per-head overrides do. Exit codes:
+0 done, 2 bad input (one line on stderr), 1 anything else.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from pathlib import Path
 import bpy
 
 from ..engine.errors import FDLInputError
+from ..engine.look import LOOK_FIELDS
 from . import jobs, pipeline, render, rigmap
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
@@ -90,6 +93,9 @@ def add_job_arguments(parser: argparse.ArgumentParser, out_required: bool) -> No
     parser.add_argument("--fit-scene", action="store_true",
                         help="set the scene's frame rate, frame range and sync mode to the animation's "
                              "(default: keep the scene's; the animation is resampled to its frame rate)")
+    for name, (attr, lo, hi) in LOOK_FIELDS.items():
+        parser.add_argument("--" + attr.replace("_", "-"), dest=attr, type=float, metavar="X",
+                            help=f"override the FDL scene's {name} ({lo:g}..{hi:g})")
 
 
 def build_parser(prog: str, out_required: bool) -> OneLineParser:
@@ -129,7 +135,8 @@ def run_job(args, log=print) -> JobResult:
             raise FDLInputError("output folder does not exist", args.out.parent)
     if args.render is not None and args.render.exists() and not args.render.is_dir():
         raise FDLInputError("--render must name a folder", args.render)
-    prepared = pipeline.prepare(args.source, args.fps, args.seed)     # bad scripts fail before the rig
+    look = {attr: getattr(args, attr) for attr, _lo, _hi in LOOK_FIELDS.values()}
+    prepared = pipeline.prepare(args.source, args.fps, args.seed, look)     # bad scripts fail before the rig
     object_name = args.object_name
     if _is_blend(args.rig):
         jobs.open_rig(args.rig)

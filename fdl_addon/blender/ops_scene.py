@@ -4,7 +4,8 @@ export ``.fap``, generate FAP shape keys, and mark feature points.
 Each one is a thin wrapper over the Blender layer's functions (:mod:`.pipeline`, :mod:`.fapio`,
 :mod:`.shapekeys`). Baking from the UI runs the engine on a worker thread (:class:`BakeTask`:
 the engine touches no Blender data) and bakes on the main thread when it is done, onto the head and
-with the settings captured when it started (:class:`BakeTarget`); Esc stops the worker. From scripts
+with the settings captured when it started (:class:`BakeTarget`, the head's look controls
+included); Esc stops the worker. From scripts
 and in the background (``execute``) it runs in one go. Every operator that changes the file is
 undoable (``'UNDO'``).
 """
@@ -26,6 +27,7 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 from ..engine.errors import FDLInputError
 from . import action_api, bake, pipeline, rigmap
 from .opsutil import FDLOperator, head_of, mapped_head_reason, scene_file_reason, scene_path, settings
+from .props import look_overrides
 
 
 def _bake_reason(context) -> str | None:
@@ -46,13 +48,19 @@ class BakeTarget:
     start_frame: int
     fit_scene: bool
     influence: float
+    look: tuple[tuple[str, float | None], ...] = ()     # the head's look overrides (FDL scenes only)
 
     @classmethod
     def capture(cls, context, source: str | Path | None = None) -> BakeTarget:
         s = settings(context)
         head = head_of(context)
-        return cls(head.name, Path(source) if source is not None else scene_path(context), int(s.start_frame),
-                   bool(s.fit_scene), float(head.fdl.influence))
+        path = Path(source) if source is not None else scene_path(context)
+        look = tuple(look_overrides(head.fdl).items()) if path.suffix.lower() in pipeline.FDL_SUFFIXES else ()
+        return cls(head.name, path, int(s.start_frame), bool(s.fit_scene), float(head.fdl.influence), look)
+
+    def prepare(self) -> pipeline.Prepared:
+        """The engine's half of the bake (any thread)."""
+        return pipeline.prepare(self.source, look=dict(self.look))
 
 
 def _finish_bake(context, target: BakeTarget, prepared) -> pipeline.Outcome:
@@ -86,7 +94,7 @@ class BakeTask:
 
     def _run(self) -> None:
         try:
-            prepared = pipeline.prepare(self.target.source)
+            prepared = self.target.prepare()
             if not self.cancelled:
                 self.prepared = prepared
         except BaseException as exc:  # noqa: BLE001  (handed to the main thread)
@@ -145,7 +153,7 @@ class FDL_OT_bake(FDLOperator, bpy.types.Operator):
     def execute(self, context):
         def work():
             target = BakeTarget.capture(context)
-            outcome = _finish_bake(context, target, pipeline.prepare(target.source))
+            outcome = _finish_bake(context, target, target.prepare())
             self.report_warnings(outcome.warnings)
             return outcome.summary()
         return self.guarded(work)
@@ -276,7 +284,7 @@ class FDL_OT_import_fap(FDLOperator, bpy.types.Operator, ImportHelper):
             if Path(self.filepath).suffix.lower() != ".fap":
                 raise FDLInputError("expected an MPEG-4 FAP file (.fap)", self.filepath)
             target = BakeTarget.capture(context, self.filepath)
-            outcome = _finish_bake(context, target, pipeline.prepare(self.filepath))
+            outcome = _finish_bake(context, target, target.prepare())
             self.report_warnings(outcome.warnings)
             return outcome.summary()
         return self.guarded(work)

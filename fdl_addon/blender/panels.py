@@ -1,5 +1,5 @@
 """The "FDL" tab of the 3D View sidebar: the head and its own settings (FDL scene, start frame,
-influence), bake, ``.fap`` files, rig tools and the storyboard editor. Panels only draw; every action
+influence, look controls), bake, ``.fap`` files, rig tools and the storyboard editor. Panels only draw; every action
 is an operator (see :mod:`.ops_scene`, :mod:`.ops_storyboard`), which greys itself out with its
 reason when it cannot run.
 """
@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import bpy
 
+from ..engine.look import LOOK_FIELDS
 from . import rigmap, storyboard_ui
 from .opsutil import head_of
 
@@ -52,6 +53,28 @@ class FDL_PT_main(_FDLPanel, bpy.types.Panel):
         layout.operator("fdl.add_tweak_layer", icon="NLA")
         if s.last_report:
             layout.label(text=s.last_report, icon="CHECKMARK")
+
+
+class FDL_PT_look(_FDLPanel, bpy.types.Panel):
+    """The active head's look controls: each one the FDL's value unless overridden here."""
+
+    bl_idname = "FDL_PT_look"
+    bl_label = "Look"
+    bl_parent_id = "FDL_PT_main"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        head = head_of(context)
+        if head is None:
+            self.layout.label(text="Choose a head first", icon="INFO")
+            return
+        for attr, _lo, _hi in LOOK_FIELDS.values():
+            row = self.layout.row(align=True)
+            row.prop(head.fdl, "use_" + attr, text="")
+            if getattr(head.fdl, "use_" + attr):
+                row.prop(head.fdl, attr, slider=True)
+            else:
+                row.label(text=f"{head.fdl.bl_rna.properties[attr].name}: the FDL's")
 
 
 class FDL_PT_fap(_FDLPanel, bpy.types.Panel):
@@ -118,7 +141,7 @@ class FDL_PT_follow(_FDLPanel, bpy.types.Panel):
         row.operator("fdl.follow_faces", text="Follow Video…", icon="FILE_MOVIE").source = "FILE"
 
 
-classes = (FDL_PT_main, FDL_PT_fap, FDL_PT_rig, FDL_PT_storyboards, FDL_PT_follow)
+classes = (FDL_PT_main, FDL_PT_look, FDL_PT_fap, FDL_PT_rig, FDL_PT_storyboards, FDL_PT_follow)
 
 
 register, unregister = bpy.utils.register_classes_factory(classes)

@@ -10,6 +10,7 @@ strip, on the main thread. :func:`clear` undoes :func:`apply` for one head.
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -44,22 +45,28 @@ class Outcome:
         return text + (", speech in the sequencer" if self.speech_strip else "")
 
 
-def prepare(source: str | os.PathLike, fps: float | None = None, seed: int | None = None) -> Prepared:
-    """Run the engine on ``source`` (``.fdl``/``.lua`` scene or ``.fap`` file). Pure Python: safe
-    to call from a worker thread."""
+def prepare(source: str | os.PathLike, fps: float | None = None, seed: int | None = None,
+            look: Mapping[str, float | None] | None = None) -> Prepared:
+    """Run the engine on ``source`` (``.fdl``/``.lua`` scene or ``.fap`` file). ``look`` overrides the
+    FDL scene's look controls (``Look`` attribute -> value; None keeps the FDL's). Pure Python:
+    safe to call from a worker thread."""
     path = Path(source).expanduser()
     if not path.is_file():
         raise FDLInputError("input file not found", path)
+    overrides = {k: v for k, v in (look or {}).items() if v is not None}
     suffix = path.suffix.lower()
     if suffix in FDL_SUFFIXES:
         from ..engine.fdl import load_scene
         from ..engine.scene import render_scene
 
         scene = load_scene(path)
-        stream = render_scene(scene, fps=fps, seed=seed)
+        stream = render_scene(scene, fps=fps, seed=seed, look=scene.look.with_(**overrides))
         speech = scene.speech.sound if scene.speech is not None else None
         return Prepared(path.resolve(), stream, speech)
     if suffix == ".fap":
+        if overrides:
+            raise FDLInputError("the look controls (gains, share, smoothing) apply to FDL scenes, not to "
+                                ".fap files", path)
         stream = fapio.read_for_bake(path)
         if fps and abs(fps - stream.fps) > 1e-9:
             stream = stream.resample(fps)

@@ -1,5 +1,5 @@
 """The add-on's settings stored in the .blend: ``Object.fdl`` (each head's own FDL scene, start
-frame and bake influence) and ``Scene.fdl`` (the chosen head, storyboards).
+frame, bake influence and look controls) and ``Scene.fdl`` (the chosen head, storyboards).
 
 :class:`FDL_HeadSettings` holds one head's settings, so several characters in one scene keep theirs;
 ``Scene.fdl.fdl_path`` and ``Scene.fdl.start_frame`` read and write the active head's
@@ -7,6 +7,10 @@ frame and bake influence) and ``Scene.fdl`` (the chosen head, storyboards).
 being edited as collections of :class:`FDL_ExpressionItem` / :class:`FDL_EyeItem`.
 :func:`storyboard_to_items` and :func:`items_to_storyboard` convert between those and the
 engine's storyboard entries.
+
+The look controls of :data:`~fdl_addon.engine.look.LOOK_FIELDS` are on each head twice: the value
+(``viseme_gain``...) and whether it overrides the FDL's (``use_viseme_gain``...); by default the
+FDL's value is used. :func:`look_overrides` gives what a bake passes to the engine.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from bpy.props import (
 )
 
 from ..engine.faps import FAPS
+from ..engine.look import LOOK_FIELDS, Look
 from ..engine.storyboard import DIRECTIONS, EYE_SIGNATURES, GAZE_MODES, ExpressionEntry, EyeEntry
 from . import rigmap
 
@@ -128,8 +133,9 @@ def _update_influence(self, context):
 
 
 class FDL_HeadSettings(bpy.types.PropertyGroup):
-    """One head's own bake settings (``Object.fdl``): its FDL scene, start frame and influence.
-    A head takes the scene's settings until it is given its own (``configured``)."""
+    """One head's own bake settings (``Object.fdl``): its FDL scene, start frame, influence and look
+    controls (added from :data:`LOOK_FIELDS` below). A head takes the scene's settings until it is
+    given its own (``configured``)."""
 
     fdl_path: StringProperty(name="FDL Scene", description="The FDL (Lua) scene file this head plays",
                              subtype="FILE_PATH")
@@ -137,6 +143,37 @@ class FDL_HeadSettings(bpy.types.PropertyGroup):
     influence: FloatProperty(name="Influence", description="How strongly the bake plays beneath the "
                              "animator's own animation", default=1.0, min=0.0, max=1.0, update=_update_influence)
     configured: BoolProperty(name="Own Settings", default=False, options={"HIDDEN"})
+
+
+_LOOK_HELP = {
+    "visemeGain": "Scales the speech mouth",
+    "expressionGain": "Scales the expressions",
+    "visemeShare": "Speech's share of the mouth while speaking (the paper's 0.75: F = (E + 3V) / 4)",
+    "smoothing": "Softens the mouth and the expressions (Gaussian, in seconds); lip closures keep their depth",
+}
+
+
+def _look_properties() -> dict:
+    """Per look control: its value on this head and whether it overrides the FDL's."""
+    defaults = Look()
+    props = {}
+    for name, (attr, lo, hi) in LOOK_FIELDS.items():
+        label = attr.replace("_", " ").title()
+        props["use_" + attr] = BoolProperty(name=f"Override {label}", default=False,
+                                            description=f"Use this head's {label} instead of the FDL's {name}")
+        props[attr] = FloatProperty(name=label, default=getattr(defaults, attr), min=lo, max=hi,
+                                    description=f"{_LOOK_HELP[name]}; {lo:g} to {hi:g}",
+                                    unit="TIME_ABSOLUTE" if name == "smoothing" else "NONE")
+    return props
+
+
+FDL_HeadSettings.__annotations__.update(_look_properties())
+
+
+def look_overrides(head_settings) -> dict[str, float | None]:
+    """``Look`` attribute -> this head's value where it overrides the FDL's, else None."""
+    return {attr: round(float(getattr(head_settings, attr)), 6) if getattr(head_settings, "use_" + attr) else None
+            for attr, _lo, _hi in LOOK_FIELDS.values()}
 
 
 def _head_settings(settings):
