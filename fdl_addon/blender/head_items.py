@@ -3,8 +3,9 @@
 :class:`FDL_HeadItem` is one gesture (``nod``, ``shake``, ``tilt``, ``turn``, ``emphasis``,
 ``still``, ``idle``)
 with the fields its FDL entry takes; :func:`head_to_items` and :func:`items_to_head` convert
-between the list and the engine's :class:`~fdl_addon.engine.storyboard.HeadEntry` values. Edits
-mark the scene's storyboards as unsaved, like the expression and eye lists.
+between the list and the engine's :class:`~fdl_addon.engine.storyboard.HeadEntry` values. Like the
+expression and eye lists (``Scene.fdl``) it holds the active head's FDL scene's storyboard, and
+edits mark the scene's storyboards as unsaved.
 """
 
 from __future__ import annotations

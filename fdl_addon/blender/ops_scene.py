@@ -72,11 +72,10 @@ def _finish_bake(context, target: BakeTarget, prepared) -> pipeline.Outcome:
                              fit_scene=target.fit_scene, influence=target.influence)
     s = settings(context)
     s.last_report = outcome.summary()
-    if (head_of(context) == head and s.storyboard_path != s.fdl_path
-            and prepared.source.suffix.lower() in pipeline.FDL_SUFFIXES):
-        from .ops_storyboard import load_storyboards
+    if head_of(context) == head and prepared.source.suffix.lower() in pipeline.FDL_SUFFIXES:
+        from .ops_storyboard import follow_head
 
-        load_storyboards(context)
+        follow_head(context)
     return outcome
 
 

@@ -4,6 +4,10 @@ UI lists, add / remove / reorder entries, and save them back to FDL files (then 
 Saving goes through :func:`..engine.fdlsave.save_storyboards`, which keeps the user's Lua code
 where it can and otherwise writes a new file beside it; when it had to write a new main file the
 panel switches to that file.
+
+The lists (the scene's, like the panel) are those of the active head's FDL scene: choosing a head
+or baking it loads its storyboards (:func:`follow_head`) unless the lists hold unsaved edits of
+another scene, which are never dropped that way.
 """
 
 from __future__ import annotations
@@ -32,6 +36,16 @@ def load_storyboards(context) -> None:
     s.storyboard_path = s.fdl_path
 
 
+def follow_head(context) -> bool:
+    """Load the active head's storyboards when the lists are another scene's and hold no unsaved
+    edits; True when it loaded them."""
+    s = settings(context)
+    if s.storyboard_path == s.fdl_path or s.storyboard_dirty or scene_file_reason(context) is not None:
+        return False
+    load_storyboards(context)
+    return True
+
+
 def _collection(context, which: str):
     """The list ``which`` names: (owner, its entries, the owner's active-index property)."""
     s = settings(context)
@@ -49,7 +63,7 @@ def _loaded_reason(context) -> str | None:
 
 
 class FDL_OT_storyboard_load(FDLOperator, bpy.types.Operator):
-    """Load the expression and eye storyboards of the FDL scene into the lists (discards edits)"""
+    """Load the expression, eye and head storyboards of the head's FDL scene into the lists (discards edits)"""
 
     bl_idname = "fdl.storyboard_load"
     bl_label = "Load Storyboards"

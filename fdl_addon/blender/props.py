@@ -176,6 +176,18 @@ def look_overrides(head_settings) -> dict[str, float | None]:
             for attr, _lo, _hi in LOOK_FIELDS.values()}
 
 
+def _head_chosen(self, context):
+    """The storyboard editor follows the chosen head: its FDL scene's lists are loaded, unless the
+    lists hold unsaved edits (or the scene does not load: the panel then offers to load it)."""
+    from ..engine.errors import FDLInputError
+    from .ops_storyboard import follow_head
+
+    try:
+        follow_head(context)
+    except FDLInputError:
+        pass
+
+
 def _head_settings(settings):
     """The active head's settings, or ``None`` when no head is chosen or active."""
     head = active_head(settings.id_data)
@@ -208,7 +220,7 @@ class FDL_SceneSettings(bpy.types.PropertyGroup):
     """The FDL settings of a Blender scene: the chosen head, the active head's FDL scene and start
     frame (stored on the head, see :class:`FDL_HeadSettings`), and the storyboards being edited."""
 
-    head: PointerProperty(name="Head", type=bpy.types.Object, poll=_head_poll,
+    head: PointerProperty(name="Head", type=bpy.types.Object, poll=_head_poll, update=_head_chosen,
                           description="The head mesh to animate (a mesh with a FAP map)")
     fdl_path: StringProperty(name="FDL Scene", description="The FDL (Lua) scene file the head plays",
                              subtype="FILE_PATH", **_setting("fdl_path"))

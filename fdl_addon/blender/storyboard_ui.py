@@ -12,7 +12,7 @@ from pathlib import Path
 import bpy
 
 from .head_items import describe_head, head_fields
-from .props import eye_fields
+from .props import active_head, eye_fields
 
 
 class FDL_UL_expressions(bpy.types.UIList):
@@ -144,11 +144,16 @@ class FDL_PT_head_storyboard(bpy.types.Panel):
 
 
 def source_label(settings) -> str:
-    """Which file the lists were loaded from, for the panel."""
+    """Which file the lists were loaded from, for the panel (and when that is not the active head's
+    FDL scene, that they are another scene's)."""
     if not settings.storyboard_path:
         return "Storyboards not loaded"
     name = Path(bpy.path.abspath(settings.storyboard_path)).name
-    return f"From {name}" + (" (unsaved edits)" if settings.storyboard_dirty else "")
+    text = f"From {name}" + (" (unsaved edits)" if settings.storyboard_dirty else "")
+    if settings.storyboard_path != settings.fdl_path:
+        head = active_head(settings.id_data)
+        text += f", not {head.name}'s scene" if head is not None else ", not the chosen scene"
+    return text
 
 
 # ------------------------------------------------------------------------------------------------

@@ -1,5 +1,6 @@
 """The head storyboard in the FDL panel with the real bpy: loaded into its UI list, edited (add,
-change, move, remove), saved to the FDL file with the other storyboards and baked again."""
+change, move, remove), saved to the FDL file with the other storyboards and baked again; the lists
+follow the chosen head's FDL scene without ever dropping unsaved edits."""
 
 from __future__ import annotations
 
@@ -53,3 +54,49 @@ report(**out)
     text = main.read_text()
     assert text.count("head = {") == 1 and '{"tilt", "right", 6.0, 30},' in text
     assert text.startswith("-- The sample scene driven by a hand-written viseme script")
+
+
+def test_the_storyboard_editor_follows_the_chosen_head_without_dropping_edits(run_bpy, shot_blend, scenes):
+    nodding = scenes / "nodding.fdl"
+    nodding.write_text((scenes / "visemes.fdl").read_text().replace('output = "visemes",', 'output = "nodding",')
+                       + '\nhead = { {"shake", 12, 40} }\n', encoding="utf-8")
+    r = run_bpy(PRELUDE + f"""
+bpy.ops.wm.open_mainfile(filepath={str(shot_blend)!r}, load_ui=False)
+fdl_addon.register()
+from fdl_addon.blender import storyboard_ui
+s = bpy.context.scene.fdl
+hs = bpy.context.scene.fdl_head_storyboard
+round_head, long_head = bpy.data.objects["RoundHead"], bpy.data.objects["LongHead"]
+long_head.fdl.fdl_path, long_head.fdl.configured = {str(nodding)!r}, True
+
+def lists():
+    return [len(s.expressions), len(s.eyes), [(i.gesture, i.frames) for i in hs.items]]
+
+s.head = round_head
+s.fdl_path = {str(scenes / "visemes.fdl")!r}
+bpy.ops.fdl.storyboard_load()
+out = {{"round": lists()}}
+s.head = long_head                                   # the editor follows: the long head's scene
+out["long"] = lists()
+out["long_from"] = storyboard_ui.source_label(s)
+hs.items[0].degrees = 20.0                           # an unsaved edit of the long head's scene
+s.head = round_head                                  # kept, not replaced by the round head's lists
+out["kept"] = [lists(), s.storyboard_dirty, hs.items[0].degrees]
+out["kept_from"] = storyboard_ui.source_label(s)
+out["save"] = reason(bpy.ops.fdl.storyboard_save)
+bpy.ops.fdl.bake()                                   # baking the round head keeps them too
+out["after_bake"] = lists()
+s.head = long_head
+out["saved"] = sorted(bpy.ops.fdl.storyboard_save())
+s.head = round_head                                  # no edits left: it follows again
+out["round_again"] = lists()
+report(**out)
+""").check()
+    assert r["round"] == [6, 9, []]
+    assert r["long"] == [6, 9, [["shake", 40]]] and r["long_from"] == "From nodding.fdl"
+    assert r["kept"] == [[6, 9, [["shake", 40]]], True, 20.0]
+    assert r["kept_from"] == "From nodding.fdl (unsaved edits), not RoundHead's scene"
+    assert r["save"] == "Load the FDL scene's storyboards first"
+    assert r["after_bake"] == r["kept"][0] and r["saved"] == ["FINISHED"]
+    assert r["round_again"] == [6, 9, []]
+    assert '{"shake", 20.0, 40}' in nodding.read_text()
