@@ -204,8 +204,8 @@ def calibrate(mesh, armature, fmap: rigmap.FapMap, used: set[int] | None = None)
                 at = []
                 for name, stored in target.keys:
                     kb = key_blocks[name]
-                    at.append(measure_key(kb, fap, target.side, group, fapu, mesh.name) if group
-                              else float(stored or 0.0))
+                    at.append(measure_key(kb, fap, target.side, group, fapu, mesh.name)
+                              if group and name not in target.fixed else float(stored or 0.0))
                 at = np.array(at)
                 if np.any(np.diff(at) <= 0) or not at[0] > 0:
                     grown = ", ".join(f"{n}={a:.0f}" for n, a in zip(target.names, at, strict=True))

@@ -4,7 +4,8 @@ shared by the operators and both command lines.
 Split in two so that the operators can run the slow half off Blender's main thread:
 :func:`prepare` runs the engine (FDL scene -> FAP stream, or a ``.fap`` file read) and touches no
 Blender data; :func:`apply` bakes the stream onto one head and places or removes that head's speech
-strip, on the main thread. :func:`clear` undoes :func:`apply` for one head.
+strip, on the main thread (refusing while the head's FAP map list holds an edit the map could
+not take, and reloading that list afterwards). :func:`clear` undoes :func:`apply` for one head.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from pathlib import Path
 
 from ..engine.errors import FDLInputError
 from ..engine.stream import FapStream
-from . import bake, fapio, rigmap, sound
+from . import bake, fapio, fapmap_list, rigmap, sound
 
 FDL_SUFFIXES = (".fdl", ".lua")
 
@@ -80,8 +81,10 @@ def apply(prepared: Prepared, mesh, armature=None, *, scene, start_frame: int = 
     """Bake a prepared stream onto ``mesh`` (and ``armature``) in ``scene``; the head's speech strip
     follows the bake (placed on ``start_frame``, or removed when the input has no speech). Other
     heads, their strips and the scene's timing (unless ``fit_scene``) are left alone."""
+    fapmap_list.check(mesh)
     report = bake.bake(prepared.stream, mesh, armature, scene=scene, start_frame=start_frame,
                        fit_scene=fit_scene, influence=influence)
+    fapmap_list.refresh(mesh)
     strip_name = None
     if prepared.speech is not None:
         strip_name = sound.place_speech(scene, prepared.speech, start_frame, mesh.name).name

@@ -133,17 +133,21 @@ def fapu_of(fap: faps.Fap, fapu: dict[str, float]) -> float:
 @dataclass
 class KeyChain:
     """Shape keys carrying one sign of a FAP: in-betweens then the full key, each with the FAP
-    magnitude (``at``, FAP units) at which it is fully on. ``side`` is 'pos', 'neg' or 'both'."""
+    magnitude (``at``, FAP units) at which it is fully on. ``side`` is 'pos', 'neg' or 'both'.
+    Calibration measures ``at`` on the head, except for the keys in ``fixed`` (``"fixed": true``
+    in the map), whose ``at`` the animator set by hand."""
 
     side: str
     keys: list[list]              # [[key name, at or None], ...] in order of growing magnitude
+    fixed: list[str] = field(default_factory=list)
 
     @property
     def names(self) -> list[str]:
         return [k for k, _ in self.keys]
 
     def to_dict(self) -> dict:
-        return {"side": self.side, "keys": [{"key": k, "at": a} for k, a in self.keys]}
+        return {"side": self.side, "keys": [{"key": k, "at": a, **({"fixed": True} if k in self.fixed else {})}
+                                            for k, a in self.keys]}
 
 
 @dataclass
@@ -191,7 +195,8 @@ class FapMap:
             for t in items:
                 if "keys" in t:
                     keys = [[k["key"], k.get("at")] for k in t["keys"]]
-                    parsed.append(KeyChain(t.get("side", "both"), keys))
+                    fixed = [k["key"] for k in t["keys"] if k.get("fixed")]
+                    parsed.append(KeyChain(t.get("side", "both"), keys, fixed))
                 elif "bone" in t:
                     parsed.append(BoneTarget(t["bone"], t.get("mode", "rotation"), t.get("axis", "")))
                 else:
