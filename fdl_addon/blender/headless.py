@@ -94,7 +94,8 @@ def add_job_arguments(parser: argparse.ArgumentParser, out_required: bool) -> No
                         help="set the scene's frame rate, frame range and sync mode to the animation's "
                              "(default: keep the scene's; the animation is resampled to its frame rate)")
     for name, (attr, lo, hi) in LOOK_FIELDS.items():
-        parser.add_argument("--" + attr.replace("_", "-"), dest=attr, type=float, metavar="X",
+        parser.add_argument("--" + attr.replace("_", "-"), dest=attr, type=float,
+                            metavar="S" if attr == "smoothing" else "X",
                             help=f"override the FDL scene's {name} ({lo:g}..{hi:g})")
 
 
