@@ -12,9 +12,12 @@ another scene, which are never dropped that way.
 
 from __future__ import annotations
 
+import json
+
 import bpy
 from bpy.props import EnumProperty
 
+from ..engine.look import LOOK_FIELDS
 from .head_items import head_to_items, items_to_head
 from .opsutil import FDLOperator, mapped_head_reason, scene_file_reason, scene_path, settings
 from .props import items_to_storyboard, storyboard_to_items
@@ -25,7 +28,8 @@ LISTS = [("EXPRESSIONS", "Expressions", "The expression storyboard"),
 
 
 def load_storyboards(context) -> None:
-    """Fill the lists from the chosen FDL scene (FDLInputError when it does not load)."""
+    """Fill the lists from the chosen FDL scene, and note its look controls (FDLInputError when it
+    does not load)."""
     from ..engine.fdl import load_scene
 
     s = settings(context)
@@ -34,6 +38,7 @@ def load_storyboards(context) -> None:
     head_to_items(context.scene.fdl_head_storyboard, scene.gestures)
     s.storyboard_dirty = False
     s.storyboard_path = s.fdl_path
+    s.storyboard_look = json.dumps({attr: getattr(scene.look, attr) for attr, _lo, _hi in LOOK_FIELDS.values()})
 
 
 def follow_head(context) -> bool:

@@ -11,6 +11,7 @@ import bpy
 from ..engine.look import LOOK_FIELDS
 from . import rigmap, storyboard_ui
 from .opsutil import head_of
+from .props import fdl_look
 
 
 class _FDLPanel:
@@ -68,13 +69,15 @@ class FDL_PT_look(_FDLPanel, bpy.types.Panel):
         if head is None:
             self.layout.label(text="Choose a head first", icon="INFO")
             return
+        known = fdl_look(context.scene.fdl)
         for attr, _lo, _hi in LOOK_FIELDS.values():
             row = self.layout.row(align=True)
             row.prop(head.fdl, "use_" + attr, text="")
             if getattr(head.fdl, "use_" + attr):
                 row.prop(head.fdl, attr, slider=True)
-            else:
-                row.label(text=f"{head.fdl.bl_rna.properties[attr].name}: the FDL's")
+                continue
+            label = head.fdl.bl_rna.properties[attr].name
+            row.label(text=f"{label}: {known[attr]:g} (the FDL's)" if attr in known else f"{label}: the FDL's")
 
 
 class FDL_PT_fap(_FDLPanel, bpy.types.Panel):

@@ -10,10 +10,13 @@ engine's storyboard entries.
 
 The look controls of :data:`~fdl_addon.engine.look.LOOK_FIELDS` are on each head twice: the value
 (``viseme_gain``...) and whether it overrides the FDL's (``use_viseme_gain``...); by default the
-FDL's value is used. :func:`look_overrides` gives what a bake passes to the engine.
+FDL's value is used. :func:`look_overrides` gives what a bake passes to the engine, and
+:func:`fdl_look` the FDL's own values for the panel.
 """
 
 from __future__ import annotations
+
+import json
 
 import bpy
 from bpy.props import (
@@ -176,6 +179,14 @@ def look_overrides(head_settings) -> dict[str, float | None]:
             for attr, _lo, _hi in LOOK_FIELDS.values()}
 
 
+def fdl_look(settings) -> dict[str, float]:
+    """The active head's FDL scene's own look controls (``Look`` attribute -> value), as loaded with
+    its storyboards; empty when the lists are another scene's."""
+    if not settings.storyboard_look or settings.storyboard_path != settings.fdl_path:
+        return {}
+    return json.loads(settings.storyboard_look)
+
+
 def _head_chosen(self, context):
     """The storyboard editor follows the chosen head: its FDL scene's lists are loaded, unless the
     lists hold unsaved edits (or the scene does not load: the panel then offers to load it)."""
@@ -240,6 +251,8 @@ class FDL_SceneSettings(bpy.types.PropertyGroup):
     storyboard_path: StringProperty(name="Storyboards From", description="The FDL file the lists were "
                                     "loaded from", subtype="FILE_PATH")
     storyboard_dirty: BoolProperty(name="Unsaved Storyboard Edits", default=False)
+    storyboard_look: StringProperty(options={"HIDDEN"},
+                                    description="The look controls of the FDL scene the lists were loaded from (JSON)")
     feature_point: EnumProperty(name="Feature Point", items=FEATURE_POINT_ITEMS,
                                 description="MPEG-4 feature point the selected vertices mark")
     last_report: StringProperty(name="Last Bake", description="What the last bake did")

@@ -88,6 +88,8 @@ def baked(**overrides):
     return channels(head)
 
 out["fdl"] = baked()                          # the FDL's visemeGain 1.5
+from fdl_addon.blender.props import fdl_look
+out["fdl_look"] = fdl_look(s)                 # what the panel shows beside an unticked control
 out["same_as_fdl"] = baked(viseme_gain=1.5)
 out["low"] = baked(viseme_gain=0.5)
 out["mute"] = baked(viseme_gain=0.0)
@@ -108,6 +110,7 @@ report(**out)
     assert r["panel"]
     assert r["defaults"] == [[False, 1.0], [False, 1.0], [False, 0.75], [False, 0.0]]
     assert r["ranges"] == [2.0, 1.0, 0.5]
+    assert r["fdl_look"] == {"viseme_gain": 1.5, "expression_gain": 1.0, "viseme_share": 0.75, "smoothing": 0.0}
     fdl, low = r["fdl"], r["low"]
     assert len(fdl["mouth"]) > 5 and len(fdl["other"]) > 5
     # no override is the FDL's own value, whether set or not on the head
@@ -146,15 +149,15 @@ bpy.ops.wm.open_mainfile(filepath={str(rig_blend)!r}, load_ui=False)
 fdl_addon.register()
 head = next(o for o in bpy.data.objects if rigmap.has_map(o))
 codes = [cli_command.fdl_command(["bake", {str(main)!r}, "--rig", head.name, "--out", {str(tmp_path / "c.blend")!r},
-                                  *extra]) for extra in ([], ["--viseme-gain", "0.5"])]
-blender_c = channels(head)
+                                  *extra]) for extra in ([], ["--viseme-gain", "0.5"], ["--smoothing", "9"])]
+blender_c = channels(head)                             # the bad --smoothing changed nothing
 head.fdl.use_viseme_gain, head.fdl.viseme_gain = True, 0.5
 bpy.context.scene.fdl.head = head
 bpy.context.scene.fdl.fdl_path = {str(main)!r}
 bpy.ops.fdl.bake()                                     # the panel, with the same override
 report(python_m=python_m, blender_c=blender_c, panel=channels(head), codes=codes)
 """).check()
-    assert r["codes"] == [0, 0]
+    assert r["codes"] == [0, 0, 2]
     assert _same(r["python_m"]["mouth"], r["panel"]["mouth"]) and _same(r["blender_c"]["mouth"], r["panel"]["mouth"])
     assert _same(r["python_m"]["other"], r["panel"]["other"])
 
