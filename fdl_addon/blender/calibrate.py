@@ -184,8 +184,9 @@ def _check(mesh, armature, fmap, wanted, groups, key_blocks) -> None:
 def measure_chain(mesh, fap, target: MapChain, groups, fapu, key_blocks) -> KeyChain:
     """The chain of one FAP's keys, each measured (a RigError when a key does not move its point)."""
     group = groups.get(fap.feature_point)
-    at = np.array([measure_key(key_blocks[name], fap, target.side, group, fapu, mesh.name) if group
-                   else float(stored or 0.0) for name, stored in target.keys])
+    at = np.array([measure_key(key_blocks[name], fap, target.side, group, fapu, mesh.name)
+                   if group and name not in target.fixed else float(stored or 0.0)
+                   for name, stored in target.keys])
     if np.any(np.diff(at) <= 0) or not at[0] > 0:
         grown = ", ".join(f"{n}={a:.0f}" for n, a in zip(target.names, at, strict=True))
         raise RigError(f"rig {mesh.name!r}: the in-between keys of FAP {fap.number} ({fap.name}) "

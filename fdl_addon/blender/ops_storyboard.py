@@ -4,13 +4,20 @@ UI lists, add / remove / reorder entries, and save them back to FDL files (then 
 Saving goes through :func:`..engine.fdlsave.save_storyboards`, which keeps the user's Lua code
 where it can and otherwise writes a new file beside it; when it had to write a new main file the
 panel switches to that file.
+
+The lists (the scene's, like the panel) are those of the active head's FDL scene: choosing a head
+or baking it loads its storyboards (:func:`follow_head`) unless the lists hold unsaved edits of
+another scene, which are never dropped that way.
 """
 
 from __future__ import annotations
 
+import json
+
 import bpy
 from bpy.props import EnumProperty
 
+from ..engine.look import LOOK_FIELDS
 from .head_items import head_to_items, items_to_head
 from .opsutil import FDLOperator, mapped_head_reason, scene_file_reason, scene_path, settings
 from .props import items_to_storyboard, storyboard_to_items
@@ -21,7 +28,8 @@ LISTS = [("EXPRESSIONS", "Expressions", "The expression storyboard"),
 
 
 def load_storyboards(context) -> None:
-    """Fill the lists from the chosen FDL scene (FDLInputError when it does not load)."""
+    """Fill the lists from the chosen FDL scene, and note its look controls (FDLInputError when it
+    does not load)."""
     from ..engine.fdl import load_scene
 
     s = settings(context)
@@ -30,6 +38,17 @@ def load_storyboards(context) -> None:
     head_to_items(context.scene.fdl_head_storyboard, scene.gestures)
     s.storyboard_dirty = False
     s.storyboard_path = s.fdl_path
+    s.storyboard_look = json.dumps({attr: getattr(scene.look, attr) for attr, _lo, _hi in LOOK_FIELDS.values()})
+
+
+def follow_head(context) -> bool:
+    """Load the active head's storyboards when the lists are another scene's and hold no unsaved
+    edits; True when it loaded them."""
+    s = settings(context)
+    if s.storyboard_path == s.fdl_path or s.storyboard_dirty or scene_file_reason(context) is not None:
+        return False
+    load_storyboards(context)
+    return True
 
 
 def _collection(context, which: str):
@@ -49,7 +68,7 @@ def _loaded_reason(context) -> str | None:
 
 
 class FDL_OT_storyboard_load(FDLOperator, bpy.types.Operator):
-    """Load the expression and eye storyboards of the FDL scene into the lists (discards edits)"""
+    """Load the expression, eye and head storyboards of the head's FDL scene into the lists (discards edits)"""
 
     bl_idname = "fdl.storyboard_load"
     bl_label = "Load Storyboards"

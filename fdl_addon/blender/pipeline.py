@@ -4,18 +4,20 @@ shared by the operators and both command lines.
 Split in two so that the operators can run the slow half off Blender's main thread:
 :func:`prepare` runs the engine (FDL scene -> FAP stream, or a ``.fap`` file read) and touches no
 Blender data; :func:`apply` bakes the stream onto one head and places or removes that head's speech
-strip, on the main thread. :func:`clear` undoes :func:`apply` for one head.
+strip, on the main thread (refusing while the head's FAP map list holds an edit the map could
+not take, and reloading that list afterwards). :func:`clear` undoes :func:`apply` for one head.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..engine.errors import FDLInputError
 from ..engine.stream import FapStream
-from . import bake, fapio, rigmap, sound
+from . import bake, fapio, fapmap_list, rigmap, sound
 
 FDL_SUFFIXES = (".fdl", ".lua")
 
@@ -44,22 +46,28 @@ class Outcome:
         return text + (", speech in the sequencer" if self.speech_strip else "")
 
 
-def prepare(source: str | os.PathLike, fps: float | None = None, seed: int | None = None) -> Prepared:
-    """Run the engine on ``source`` (``.fdl``/``.lua`` scene or ``.fap`` file). Pure Python: safe
-    to call from a worker thread."""
+def prepare(source: str | os.PathLike, fps: float | None = None, seed: int | None = None,
+            look: Mapping[str, float | None] | None = None) -> Prepared:
+    """Run the engine on ``source`` (``.fdl``/``.lua`` scene or ``.fap`` file). ``look`` overrides the
+    FDL scene's look controls (``Look`` attribute -> value; None keeps the FDL's). Pure Python:
+    safe to call from a worker thread."""
     path = Path(source).expanduser()
     if not path.is_file():
         raise FDLInputError("input file not found", path)
+    overrides = {k: v for k, v in (look or {}).items() if v is not None}
     suffix = path.suffix.lower()
     if suffix in FDL_SUFFIXES:
         from ..engine.fdl import load_scene
         from ..engine.scene import render_scene
 
         scene = load_scene(path)
-        stream = render_scene(scene, fps=fps, seed=seed)
+        stream = render_scene(scene, fps=fps, seed=seed, look=scene.look.with_(**overrides))
         speech = scene.speech.sound if scene.speech is not None else None
         return Prepared(path.resolve(), stream, speech)
     if suffix == ".fap":
+        if overrides:
+            raise FDLInputError("the look controls (gains, share, smoothing) apply to FDL scenes, not to "
+                                ".fap files", path)
         stream = fapio.read_for_bake(path)
         if fps and abs(fps - stream.fps) > 1e-9:
             stream = stream.resample(fps)
@@ -73,8 +81,10 @@ def apply(prepared: Prepared, mesh, armature=None, *, scene, start_frame: int = 
     """Bake a prepared stream onto ``mesh`` (and ``armature``) in ``scene``; the head's speech strip
     follows the bake (placed on ``start_frame``, or removed when the input has no speech). Other
     heads, their strips and the scene's timing (unless ``fit_scene``) are left alone."""
+    fapmap_list.check(mesh)
     report = bake.bake(prepared.stream, mesh, armature, scene=scene, start_frame=start_frame,
                        fit_scene=fit_scene, influence=influence)
+    fapmap_list.refresh(mesh)
     strip_name = None
     if prepared.speech is not None:
         strip_name = sound.place_speech(scene, prepared.speech, start_frame, mesh.name).name

@@ -1,5 +1,5 @@
 """The add-on's settings stored in the .blend: ``Object.fdl`` (each head's own FDL scene, start
-frame and bake influence) and ``Scene.fdl`` (the chosen head, storyboards).
+frame, bake influence and look controls) and ``Scene.fdl`` (the chosen head, storyboards).
 
 :class:`FDL_HeadSettings` holds one head's settings, so several characters in one scene keep theirs;
 ``Scene.fdl.fdl_path`` and ``Scene.fdl.start_frame`` read and write the active head's
@@ -7,9 +7,16 @@ frame and bake influence) and ``Scene.fdl`` (the chosen head, storyboards).
 being edited as collections of :class:`FDL_ExpressionItem` / :class:`FDL_EyeItem`.
 :func:`storyboard_to_items` and :func:`items_to_storyboard` convert between those and the
 engine's storyboard entries.
+
+The look controls of :data:`~fdl_addon.engine.look.LOOK_FIELDS` are on each head twice: the value
+(``viseme_gain``...) and whether it overrides the FDL's (``use_viseme_gain``...); by default the
+FDL's value is used. :func:`look_overrides` gives what a bake passes to the engine, and
+:func:`fdl_look` the FDL's own values for the panel.
 """
 
 from __future__ import annotations
+
+import json
 
 import bpy
 from bpy.props import (
@@ -23,6 +30,7 @@ from bpy.props import (
 )
 
 from ..engine.faps import FAPS
+from ..engine.look import LOOK_FIELDS, Look
 from ..engine.storyboard import DIRECTIONS, EYE_SIGNATURES, GAZE_MODES, ExpressionEntry, EyeEntry
 from . import rigmap
 
@@ -128,8 +136,9 @@ def _update_influence(self, context):
 
 
 class FDL_HeadSettings(bpy.types.PropertyGroup):
-    """One head's own bake settings (``Object.fdl``): its FDL scene, start frame and influence.
-    A head takes the scene's settings until it is given its own (``configured``)."""
+    """One head's own bake settings (``Object.fdl``): its FDL scene, start frame, influence and look
+    controls (added from :data:`LOOK_FIELDS` below). A head takes the scene's settings until it is
+    given its own (``configured``)."""
 
     fdl_path: StringProperty(name="FDL Scene", description="The FDL (Lua) scene file this head plays",
                              subtype="FILE_PATH")
@@ -137,6 +146,57 @@ class FDL_HeadSettings(bpy.types.PropertyGroup):
     influence: FloatProperty(name="Influence", description="How strongly the bake plays beneath the "
                              "animator's own animation", default=1.0, min=0.0, max=1.0, update=_update_influence)
     configured: BoolProperty(name="Own Settings", default=False, options={"HIDDEN"})
+
+
+_LOOK_HELP = {
+    "visemeGain": "Scales the speech mouth",
+    "expressionGain": "Scales the expressions",
+    "visemeShare": "Speech's share of the mouth while speaking (the paper's 0.75: F = (E + 3V) / 4)",
+    "smoothing": "Softens the mouth and the expressions (Gaussian, in seconds); lip closures keep their depth",
+}
+
+
+def _look_properties() -> dict:
+    """Per look control: its value on this head and whether it overrides the FDL's."""
+    defaults = Look()
+    props = {}
+    for name, (attr, lo, hi) in LOOK_FIELDS.items():
+        label = attr.replace("_", " ").title()
+        props["use_" + attr] = BoolProperty(name=f"Override {label}", default=False,
+                                            description=f"Use this head's {label} instead of the FDL's {name}")
+        props[attr] = FloatProperty(name=label, default=getattr(defaults, attr), min=lo, max=hi,
+                                    description=f"{_LOOK_HELP[name]}; {lo:g} to {hi:g}",
+                                    unit="TIME_ABSOLUTE" if name == "smoothing" else "NONE")
+    return props
+
+
+FDL_HeadSettings.__annotations__.update(_look_properties())
+
+
+def look_overrides(head_settings) -> dict[str, float | None]:
+    """``Look`` attribute -> this head's value where it overrides the FDL's, else None."""
+    return {attr: round(float(getattr(head_settings, attr)), 6) if getattr(head_settings, "use_" + attr) else None
+            for attr, _lo, _hi in LOOK_FIELDS.values()}
+
+
+def fdl_look(settings) -> dict[str, float]:
+    """The active head's FDL scene's own look controls (``Look`` attribute -> value), as loaded with
+    its storyboards; empty when the lists are another scene's."""
+    if not settings.storyboard_look or settings.storyboard_path != settings.fdl_path:
+        return {}
+    return json.loads(settings.storyboard_look)
+
+
+def _head_chosen(self, context):
+    """The storyboard editor follows the chosen head: its FDL scene's lists are loaded, unless the
+    lists hold unsaved edits (or the scene does not load: the panel then offers to load it)."""
+    from ..engine.errors import FDLInputError
+    from .ops_storyboard import follow_head
+
+    try:
+        follow_head(context)
+    except FDLInputError:
+        pass
 
 
 def _head_settings(settings):
@@ -171,7 +231,7 @@ class FDL_SceneSettings(bpy.types.PropertyGroup):
     """The FDL settings of a Blender scene: the chosen head, the active head's FDL scene and start
     frame (stored on the head, see :class:`FDL_HeadSettings`), and the storyboards being edited."""
 
-    head: PointerProperty(name="Head", type=bpy.types.Object, poll=_head_poll,
+    head: PointerProperty(name="Head", type=bpy.types.Object, poll=_head_poll, update=_head_chosen,
                           description="The head mesh to animate (a mesh with a FAP map)")
     fdl_path: StringProperty(name="FDL Scene", description="The FDL (Lua) scene file the head plays",
                              subtype="FILE_PATH", **_setting("fdl_path"))
@@ -191,6 +251,8 @@ class FDL_SceneSettings(bpy.types.PropertyGroup):
     storyboard_path: StringProperty(name="Storyboards From", description="The FDL file the lists were "
                                     "loaded from", subtype="FILE_PATH")
     storyboard_dirty: BoolProperty(name="Unsaved Storyboard Edits", default=False)
+    storyboard_look: StringProperty(options={"HIDDEN"},
+                                    description="The look controls of the FDL scene the lists were loaded from (JSON)")
     feature_point: EnumProperty(name="Feature Point", items=FEATURE_POINT_ITEMS,
                                 description="MPEG-4 feature point the selected vertices mark")
     last_report: StringProperty(name="Last Bake", description="What the last bake did")
