@@ -6,9 +6,9 @@ scene chosen and baked through ``bpy.ops.fdl.bake()``."""
 
 from __future__ import annotations
 
+import ast
 import json
 import os
-import re
 import subprocess
 import textwrap
 from pathlib import Path
@@ -21,7 +21,21 @@ REPO = Path(__file__).resolve().parents[2]
 #: The bare Blenders ``make test`` sets up, by the bpy minor version.
 BARE_VENVS = {(5, 3): REPO / ".venv-bare", (4, 5): REPO / ".venv-bare-4.5"}
 RESULT_PREFIX = "RESULT "
-CV2_NAME = re.compile(r"\bcv2\.([A-Za-z_][\w.]*[A-Za-z_\d])")
+
+
+def cv2_names(source: str) -> set[str]:
+    """The ``cv2.a.b`` attribute chains a module's code uses (outermost chains only)."""
+    found, inner = set(), set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Attribute):
+            parts, base = [], node
+            while isinstance(base, ast.Attribute):
+                parts.append(base.attr)
+                base = base.value
+                inner.add(id(base))
+            if isinstance(base, ast.Name) and base.id == "cv2" and id(node) not in inner:
+                found.add(".".join(reversed(parts)))
+    return found
 
 SCRIPT = """
 import json, os, sys
@@ -87,11 +101,11 @@ def test_the_zip_installs_and_bakes_the_sample_on_a_bare_blender(tmp_path, linux
     script = tmp_path / "bake_in_bare_blender.py"
     script.write_text(textwrap.dedent(SCRIPT), encoding="utf-8")
     env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "VIRTUAL_ENV"))}
-    cv2_names = sorted({m.group(1) for path in (REPO / "fdl_addon").rglob("*.py")
-                        for m in CV2_NAME.finditer(path.read_text(encoding="utf-8"))})
-    assert "VideoCapture" in cv2_names
+    used = sorted(set().union(*(cv2_names(path.read_text(encoding="utf-8"))
+                                for path in (REPO / "fdl_addon").rglob("*.py"))))
+    assert "VideoCapture" in used and "FaceDetectorYN.create" in used
     env.update(BLENDER_USER_RESOURCES=str(tmp_path / "blender_user"), PYTHONNOUSERSITE="1",
-               FDL_CV2_NAMES=json.dumps(cv2_names))
+               FDL_CV2_NAMES=json.dumps(used))
     proc = subprocess.run([str(python), str(script), str(linux_zip)], cwd=tmp_path, env=env,
                           capture_output=True, text=True, timeout=600)
     lines = [line for line in proc.stdout.splitlines() if line.startswith(RESULT_PREFIX)]
