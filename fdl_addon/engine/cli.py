@@ -89,7 +89,8 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("fap")
     info.add_argument("--json", action="store_true", help="print one JSON object")
     info.set_defaults(func=cmd_info)
-    for module, adder in ((".lipsync.cli", "add_align_parser"), (".interactive.cli", "add_pursuit_parser")):
+    for module, adder in ((".lipsync.cli", "add_align_parser"), (".interactive.cli", "add_pursuit_parser"),
+                          (".batch.cli", "add_batch_parser")):
         _add_optional(sub, module, adder)
     return parser
 

@@ -43,13 +43,14 @@ def eye_module(scene: Scene) -> FapModule | None:
     return EyeModule(scene.eyes, talking=scene.speech is not None or bool(scene.visemes))
 
 
-def render_scene(scene: Scene, fps: float | None = None, seed: int | None = None) -> FapStream:
-    """The synchronised FAP stream of a loaded scene."""
+def render_scene(scene: Scene, fps: float | None = None, seed: int | None = None,
+                 mouth: FapModule | None = None) -> FapStream:
+    """The synchronised FAP stream of a loaded scene (``mouth``: the scene's mouth module, made already)."""
     seed = scene.seed if seed is None else int(seed)
     rate = scene.fps
     expression = ExpressionModule(scene.expressions, ExpressionDatabase.load(scene.databases)) \
         if scene.expressions else None
-    modules = {"expression": expression, "mouth": mouth_module(scene), "eyes": eye_module(scene)}
+    modules = {"expression": expression, "mouth": mouth or mouth_module(scene), "eyes": eye_module(scene)}
     active = {k: m for k, m in modules.items() if m is not None}
     n_frames = max([m.n_frames(rate) for m in active.values()] or [0])
     tracks = {k: m.render(n_frames, rate, seed + i) for i, (k, m) in enumerate(active.items())}

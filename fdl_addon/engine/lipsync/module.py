@@ -29,17 +29,18 @@ BLENDINGS = ("coarticulation", "linear")
 
 
 class LipSyncModule:
-    """Mouth FAPs for speech: ``LipSyncModule(sound, text, blending="coarticulation")``."""
+    """Mouth FAPs for speech: ``LipSyncModule(sound, text, blending="coarticulation")``; an
+    ``alignment`` of the recording made beforehand is used instead of aligning again."""
 
     def __init__(self, sound: str | os.PathLike, text: str | os.PathLike, blending: str = "coarticulation",
-                 table: np.ndarray | None = None):
+                 table: np.ndarray | None = None, alignment: Alignment | None = None):
         if blending not in BLENDINGS:
             raise FDLInputError(f"unknown blending {blending!r} (use {' or '.join(map(repr, BLENDINGS))})")
         self.sound = Path(sound)
         self.text = Path(text)
         self.blending = blending
         self.table = viseme_table() if table is None else table
-        self._alignment: Alignment | None = None
+        self._alignment = alignment
 
     @property
     def alignment(self) -> Alignment:

@@ -1,0 +1,129 @@
+"""Running a manifest: plan each line (settings, fingerprint, skip if finished), run the rest on an
+executor, store what comes back as it comes, and list every line's fate in manifest order."""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import FDLInputError
+from . import executors
+from .line import Job, Outcome, Settings, expression_names, fingerprint
+from .manifest import Line, read_manifest
+from .outputs import DONE, FAILED, UNCHANGED, Entry, discard, is_current, store, summary, write_report
+
+
+def default_jobs() -> int:
+    """All the cores this process may use."""
+    counter = getattr(os, "process_cpu_count", os.cpu_count)
+    return max(1, counter() or 1)
+
+
+@dataclass
+class Plan:
+    """The manifest's lines split into jobs to run and lines already settled (unchanged or failed)."""
+
+    lines: list[Line]
+    jobs: list[Job]
+    settled: dict[str, Entry]
+
+
+def plan(manifest: Path, out: Path, template: Path | None = None) -> Plan:
+    """Read the manifest and decide each line's fate (FDLInputError for a bad manifest or --fdl)."""
+    lines = read_manifest(manifest)
+    default = Settings.from_template(template) if template is not None else Settings()
+    templates: dict[Path, Settings | FDLInputError] = {}
+    jobs, settled = [], {}
+    for line in lines:
+        try:
+            if line.problem:
+                raise FDLInputError(line.problem, manifest, line.lineno)
+            settings = default
+            if line.fdl is not None:
+                if line.fdl not in templates:
+                    try:
+                        templates[line.fdl] = Settings.from_template(line.fdl)
+                    except FDLInputError as exc:
+                        templates[line.fdl] = exc
+                settings = templates[line.fdl]
+                if isinstance(settings, FDLInputError):
+                    raise settings
+            if line.expression and line.expression not in expression_names(settings):
+                raise FDLInputError(f"unknown expression {line.expression!r}", manifest, line.lineno)
+            key = fingerprint(line.speech, line.transcript, settings, line.expression)
+        except FDLInputError as exc:
+            settled[line.name] = Entry(line.name, FAILED, note=str(exc))
+            continue
+        if is_current(out, line.name, key):
+            settled[line.name] = Entry(line.name, UNCHANGED)
+        else:
+            jobs.append(Job(line.name, line.speech, line.transcript, settings, line.expression, key))
+    return Plan(lines, jobs, settled)
+
+
+def _outcomes(jobs: list[Job], n_jobs: int, scheduler: str | None):
+    if scheduler:
+        return executors.on_cluster(jobs, scheduler)
+    if n_jobs > 1 and len(jobs) > 1:
+        return executors.in_processes(jobs, min(n_jobs, len(jobs)))
+    return executors.in_process(jobs)
+
+
+def workers_label(n_jobs: int, scheduler: str | None) -> str:
+    if scheduler:
+        return f"the Dask cluster at {scheduler}"
+    return f"{n_jobs} process" + ("es" if n_jobs > 1 else "")
+
+
+@dataclass
+class Result:
+    """A finished batch: every line's entry in manifest order, the report's path, the table."""
+
+    entries: list[Entry]
+    report: Path
+    table: str
+
+    @property
+    def failed(self) -> list[Entry]:
+        return [e for e in self.entries if e.status == FAILED]
+
+
+def run_batch(manifest: str | os.PathLike, out: str | os.PathLike, n_jobs: int | None = None,
+              scheduler: str | None = None, template: str | os.PathLike | None = None,
+              on_plan: Callable[[Plan], None] | None = None,
+              on_line: Callable[[Entry], None] | None = None) -> Result:
+    """Run the manifest into folder ``out``. ``on_plan`` sees the plan before any line runs,
+    ``on_line`` each line as it finishes (for progress)."""
+    started = time.perf_counter()
+    manifest, out = Path(manifest), Path(out)
+    if out.exists() and not out.is_dir():
+        raise FDLInputError("output is not a folder", out)
+    if not out.parent.is_dir():
+        raise FDLInputError("output's parent folder does not exist", out.parent)
+    the_plan = plan(manifest, out, Path(template) if template is not None else None)
+    out.mkdir(exist_ok=True)
+    n_jobs = n_jobs or default_jobs()
+    if on_plan:
+        on_plan(the_plan)
+    entries = dict(the_plan.settled)
+    for name, entry in the_plan.settled.items():
+        if entry.status == FAILED:
+            discard(out, name)
+    for outcome in _outcomes(the_plan.jobs, n_jobs, scheduler):
+        entries[outcome.name] = entry = _settle(out, outcome)
+        if on_line:
+            on_line(entry)
+    ordered = [entries[line.name] for line in the_plan.lines]
+    report = write_report(out, ordered)
+    return Result(ordered, report, summary(ordered, time.perf_counter() - started, workers_label(n_jobs, scheduler)))
+
+
+def _settle(out: Path, outcome: Outcome) -> Entry:
+    if outcome.failed:
+        discard(out, outcome.name)
+        return Entry(outcome.name, FAILED, outcome.seconds, outcome.note)
+    store(out, outcome)
+    return Entry(outcome.name, DONE, outcome.seconds, outcome.note)
