@@ -41,8 +41,10 @@ class Progress:
         print(f"batch: {len(plan.lines)} lines: {self.total} to run, {unchanged} unchanged, {failed} unusable",
               file=self.stream)
         if self.total and self.stream.isatty():
-            from tqdm import tqdm
-
+            try:
+                from tqdm import tqdm
+            except ImportError:          # Blender's Python without it: the plain log does
+                return
             self.bar = tqdm(total=self.total, unit="line", file=self.stream, dynamic_ncols=True)
 
     def line(self, entry) -> None:

@@ -11,12 +11,13 @@ from __future__ import annotations
 import multiprocessing
 from collections.abc import Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 
 from ..errors import FDLInputError
 from .line import Job, Outcome, render_line
 
 #: Seconds to wait for the Dask scheduler to answer.
-CONNECT_TIMEOUT = 15
+CONNECT_TIMEOUT = 5
 
 
 def _lost(job: Job, exc: BaseException) -> Outcome:
@@ -42,10 +43,24 @@ def in_processes(jobs: list[Job], n: int) -> Iterator[Outcome]:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def on_cluster(jobs: list[Job], address: str) -> Iterator[Outcome]:
-    """The Dask distributed scheduler at ``address`` (``tcp://HOST:PORT``) runs the jobs."""
+def on_cluster(client, jobs: list[Job]) -> Iterator[Outcome]:
+    """The Dask distributed cluster of ``client`` runs the jobs."""
+    from distributed import as_completed
+
+    futures = client.map(render_line, jobs, pure=False, key=[f"fdl-line-{job.name}-{job.key[:16]}" for job in jobs])
+    by_key = {future.key: job for future, job in zip(futures, jobs, strict=True)}
+    for future in as_completed(futures, loop=client.loop):
+        try:
+            yield future.result()
+        except Exception as exc:  # noqa: BLE001 - a lost task fails its line, not the batch
+            yield _lost(by_key[future.key], exc)
+
+
+@contextmanager
+def connected(address: str):
+    """A Dask client of the scheduler at ``address`` (``tcp://HOST:PORT``), closed afterwards."""
     try:
-        from distributed import Client, as_completed
+        from distributed import Client
     except ImportError:
         raise FDLInputError("--scheduler needs dask.distributed: pip install 'dask[distributed]'") from None
     try:
@@ -53,13 +68,28 @@ def on_cluster(jobs: list[Job], address: str) -> Iterator[Outcome]:
     except (OSError, TimeoutError, ValueError, TypeError) as exc:
         raise FDLInputError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
     try:
-        futures = client.map(render_line, jobs, pure=False, key=[f"fdl-line-{job.name}-{job.key[:16]}"
-                                                                 for job in jobs])
-        by_key = {future.key: job for future, job in zip(futures, jobs, strict=True)}
-        for future in as_completed(futures):
-            try:
-                yield future.result()
-            except Exception as exc:  # noqa: BLE001 - a lost task fails its line, not the batch
-                yield _lost(by_key[future.key], exc)
+        try:
+            client.wait_for_workers(1, timeout=CONNECT_TIMEOUT)
+        except TimeoutError:
+            raise FDLInputError(f"the Dask scheduler at {address} has no workers "
+                                f"(none joined within {CONNECT_TIMEOUT} s)") from None
+        yield client
     finally:
         client.close()
+
+
+@contextmanager
+def executor(n_jobs: int, scheduler: str | None = None):
+    """A function running jobs: on the cluster of ``scheduler`` (connected first, so that a wrong
+    address fails before any work), else in up to ``n_jobs`` processes."""
+    if scheduler:
+        with connected(scheduler) as client:
+            yield lambda jobs: on_cluster(client, jobs)
+        return
+
+    def local(jobs: list[Job]) -> Iterator[Outcome]:
+        if n_jobs > 1 and len(jobs) > 1:
+            return in_processes(jobs, min(n_jobs, len(jobs)))
+        return in_process(jobs)
+
+    yield local

@@ -64,14 +64,6 @@ def plan(manifest: Path, out: Path, template: Path | None = None) -> Plan:
     return Plan(lines, jobs, settled)
 
 
-def _outcomes(jobs: list[Job], n_jobs: int, scheduler: str | None):
-    if scheduler:
-        return executors.on_cluster(jobs, scheduler)
-    if n_jobs > 1 and len(jobs) > 1:
-        return executors.in_processes(jobs, min(n_jobs, len(jobs)))
-    return executors.in_process(jobs)
-
-
 def workers_label(n_jobs: int, scheduler: str | None) -> str:
     if scheduler:
         return f"the Dask cluster at {scheduler}"
@@ -103,19 +95,20 @@ def run_batch(manifest: str | os.PathLike, out: str | os.PathLike, n_jobs: int |
         raise FDLInputError("output is not a folder", out)
     if not out.parent.is_dir():
         raise FDLInputError("output's parent folder does not exist", out.parent)
-    the_plan = plan(manifest, out, Path(template) if template is not None else None)
-    out.mkdir(exist_ok=True)
     n_jobs = n_jobs or default_jobs()
-    if on_plan:
-        on_plan(the_plan)
-    entries = dict(the_plan.settled)
-    for name, entry in the_plan.settled.items():
-        if entry.status == FAILED:
-            discard(out, name)
-    for outcome in _outcomes(the_plan.jobs, n_jobs, scheduler):
-        entries[outcome.name] = entry = _settle(out, outcome)
-        if on_line:
-            on_line(entry)
+    with executors.executor(n_jobs, scheduler) as execute:
+        the_plan = plan(manifest, out, Path(template) if template is not None else None)
+        out.mkdir(exist_ok=True)
+        if on_plan:
+            on_plan(the_plan)
+        entries = dict(the_plan.settled)
+        for name, entry in the_plan.settled.items():
+            if entry.status == FAILED:
+                discard(out, name)
+        for outcome in execute(the_plan.jobs):
+            entries[outcome.name] = entry = _settle(out, outcome)
+            if on_line:
+                on_line(entry)
     ordered = [entries[line.name] for line in the_plan.lines]
     report = write_report(out, ordered)
     return Result(ordered, report, summary(ordered, time.perf_counter() - started, workers_label(n_jobs, scheduler)))
