@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 import pytest
-from fdltest import REPO, run_engine
+from fdltest import REPO, SHARED, run_engine
 
 from fdl_addon.engine.fapfile import read_fap
 from fdl_addon.engine.lipsync.audio import read_wav
@@ -103,7 +103,7 @@ def check_batch(proc, out: Path) -> None:
         assert (out / f"{name}.sha256").is_file()
 
 
-def test_one_job_finishes_every_good_line(one_job, lines):
+def test_one_job_finishes_every_good_line(one_job, lines, tmp_path):
     proc, out = one_job
     check_batch(proc, out)
     for name, (words, _) in LINES.items():
@@ -117,6 +117,22 @@ def test_one_job_finishes_every_good_line(one_job, lines):
             [w.strip(".") for w in words.split()]
         # the mouth moves: the jaw (FAP 3) opens during the speech
         assert stream.values[:, 2].max() > 100
+        # each line aligned as if alone: the same table as `align` in a fresh process
+        alone = tmp_path / f"{name}.tsv"
+        assert run_engine("align", lines / f"{name}.wav", lines / f"{name}.txt", "--phonemes", alone).returncode == 0
+        assert alone.read_bytes() == (out / f"{name}.tsv").read_bytes()
+
+
+def test_a_line_does_not_depend_on_the_lines_before_it(tmp_path):
+    """Real speech: PocketSphinx adapts to each recording it hears; after another speaker's line
+    this one must still align exactly as it does alone."""
+    real = SHARED / "real-speech"
+    names = ("dr1-mcpm0_si1824", "dr1-mcpm0_si564")
+    manifest = write_manifest(tmp_path / "m.csv", [(n, real / f"{n}.wav", real / f"{n}.txt", "") for n in names])
+    assert batch(manifest, "--out", tmp_path / "out", "--jobs", "1").returncode == 0
+    alone = tmp_path / "alone.tsv"
+    assert run_engine("align", real / f"{names[1]}.wav", real / f"{names[1]}.txt", "--phonemes", alone).returncode == 0
+    assert alone.read_bytes() == (tmp_path / "out" / f"{names[1]}.tsv").read_bytes()
 
 
 def test_two_jobs_give_the_same_outputs(one_job, lines, tmp_path):
@@ -243,9 +259,20 @@ def test_progress_bar_on_a_terminal(lines, tmp_path):
     assert b"batch: [1/1]" not in shown          # the bar, not the plain log
 
 
+def _stop(procs) -> None:
+    for proc in procs:
+        proc.terminate()
+    for proc in procs:
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
 @pytest.fixture
-def dask_cluster(tmp_path):
-    """A real Dask scheduler and two single-threaded worker processes on 127.0.0.1: its address."""
+def dask_scheduler(tmp_path):
+    """A real Dask scheduler on 127.0.0.1: (its address, a function starting worker processes)."""
     dask = Path(sys.executable).with_name("dask")
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]))
     info = tmp_path / "scheduler.json"
@@ -257,24 +284,28 @@ def dask_cluster(tmp_path):
         while not (info.is_file() and info.stat().st_size) and time.monotonic() < deadline:
             time.sleep(0.2)
         address = json.loads(info.read_text())["address"]
-        started.append(subprocess.Popen([dask, "worker", address, "--nworkers", "2", "--nthreads", "1",
-                                         "--no-dashboard", "--local-directory", tmp_path / "workers"],
-                                        env=env, cwd=tmp_path, stdout=subprocess.DEVNULL,
-                                        stderr=subprocess.DEVNULL))
-        from distributed import Client
 
-        with Client(address, timeout=30) as client:
-            client.wait_for_workers(2, timeout=90)
-        yield address
+        def workers(n: int) -> None:
+            started.append(subprocess.Popen([dask, "worker", address, "--nworkers", str(n), "--nthreads", "1",
+                                             "--no-dashboard", "--local-directory", tmp_path / "workers"],
+                                            env=env, cwd=tmp_path, stdout=subprocess.DEVNULL,
+                                            stderr=subprocess.DEVNULL))
+            from distributed import Client
+
+            with Client(address, timeout=30) as client:
+                client.wait_for_workers(n, timeout=90)
+
+        yield address, workers
     finally:
-        for proc in reversed(started):
-            proc.terminate()
-        for proc in reversed(started):
-            try:
-                proc.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+        _stop(list(reversed(started)))
+
+
+@pytest.fixture
+def dask_cluster(dask_scheduler):
+    """The scheduler with two single-threaded worker processes: its address."""
+    address, workers = dask_scheduler
+    workers(2)
+    return address
 
 
 def test_dask_cluster_gives_the_same_outputs(one_job, lines, tmp_path, dask_cluster):
@@ -290,3 +321,10 @@ def test_unreachable_scheduler_is_one_line(lines, tmp_path):
     proc = batch(manifest, "--out", tmp_path / "out", "--scheduler", "tcp://127.0.0.1:9", timeout=60)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1
     assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in proc.stderr
+
+
+def test_scheduler_without_workers_is_one_line(lines, tmp_path, dask_scheduler):
+    manifest = write_manifest(tmp_path / "m.csv", [("one", lines / "mother_map.wav", lines / "mother_map.txt", "")])
+    proc = batch(manifest, "--out", tmp_path / "out", "--scheduler", dask_scheduler[0], timeout=60)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1
+    assert f"the Dask scheduler at {dask_scheduler[0]} has no workers" in proc.stderr

@@ -112,8 +112,14 @@ def align_line(speech: Path, transcript: Path):
     """The line's phoneme alignment: the batch's one call into the aligner. Each process loads the
     acoustic model on its first line and keeps it (the aligner caches its decoders)."""
     from ..lipsync.align import align_files
+    from ..lipsync.decoder import BEAMS, decoder
 
     with _ALIGN_LOCK:
+        # PocketSphinx carries its cepstral mean over from one utterance to the next: start every
+        # line from the model's own, as a fresh process does, so that no line depends on the lines
+        # aligned before it in the same process (and one job, N jobs and `align` agree).
+        for beam in BEAMS:
+            decoder(beam).reinit_feat()
         return align_files(speech, transcript)
 
 
