@@ -94,6 +94,9 @@ def build_parser(prog: str, out_required: bool) -> OneLineParser:
                                      parser_class=OneLineParser)
     bake = commands.add_parser("bake", help="bake an FDL scene or .fap file onto a head, save and/or render")
     add_job_arguments(bake, out_required)
+    from . import batch
+
+    batch.add_parser(commands)
     return parser
 
 
@@ -157,6 +160,10 @@ def main(argv: list[str], prog: str, out_required: bool, label: str | None = Non
     label = label or prog
     try:
         args = build_parser(prog, out_required).parse_args(argv)
+        if args.command == "bake-batch":
+            from . import batch
+
+            return batch.run(args)
         run_job(args)
         return EXIT_OK
     except _Exit as exc:

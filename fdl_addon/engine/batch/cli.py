@@ -16,7 +16,8 @@ from .outputs import FAILED
 EXIT_OK, EXIT_LINES_FAILED = 0, 2
 
 
-def _jobs(text: str) -> int:
+def job_count(text: str) -> int:
+    """``--jobs``: a whole number of worker processes, at least 1."""
     try:
         value = int(text)
     except ValueError:
@@ -89,7 +90,7 @@ def add_batch_parser(subparsers) -> argparse.ArgumentParser:
                                                "a rerun skips the lines whose inputs are unchanged.")
     parser.add_argument("manifest", metavar="MANIFEST.csv", help="the manifest, paths relative to it")
     parser.add_argument("--out", required=True, metavar="DIR", help="folder of the outputs (made if missing)")
-    parser.add_argument("--jobs", type=_jobs, metavar="N", help="worker processes (default: all cores)")
+    parser.add_argument("--jobs", type=job_count, metavar="N", help="worker processes (default: all cores)")
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="run on the Dask distributed cluster of this scheduler (tcp://HOST:PORT)")
     parser.add_argument("--fdl", metavar="TEMPLATE.fdl",

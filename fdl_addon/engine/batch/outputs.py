@@ -62,13 +62,13 @@ class Entry:
     note: str = ""
 
 
-def write_report(out: Path, entries: list[Entry]) -> Path:
+def write_report(out: Path, entries: list[Entry], name: str = REPORT_NAME) -> Path:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(["name", "status", "seconds", "note"])
     for e in entries:
         writer.writerow([e.name, e.status, f"{e.seconds:.3f}", e.note])
-    path = out / REPORT_NAME
+    path = out / name
     write_atomic(path, buffer.getvalue())
     return path
 
