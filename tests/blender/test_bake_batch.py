@@ -91,3 +91,20 @@ def test_bad_rig_is_one_line_and_exit_2(lines):
     assert done.returncode == 2
     errors = [ln for ln in done.stderr.splitlines() if ln.startswith("fdl_addon:")]
     assert len(errors) == 1 and "none.blend" in errors[0] and "Traceback" not in done.stderr
+
+
+def test_blender_command_bakes_onto_an_object_of_the_open_file(lines):
+    """``blender -c fdl bake-batch`` (the extension's command): ``--rig`` names the head in the open
+    file, and the bake is saved under the open file's name."""
+    out = lines / "out"
+    script = ("import sys, bpy\n"
+              f"bpy.ops.wm.open_mainfile(filepath={str(RIG_FILES['long'])!r}, load_ui=False)\n"
+              "from fdl_addon.blender.cli_command import fdl_command\n"
+              f"sys.exit(fdl_command(['bake-batch', {str(manifest(lines, {}))!r}, '--rig', 'LongHead', "
+              f"'--out', {str(out)!r}, '--jobs', '1']))\n")
+    done = subprocess.run([sys.executable, "-c", script], cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2, done.stderr
+    assert report(out / "bake-report.csv") == {"hello_bob": "done", "maybe_five": "done", "broken": "failed"}
+    bpy.ops.wm.open_mainfile(filepath=str(out / "long_head.blend"), load_ui=False)
+    mesh, _ = rigmap.find_rig(None)
+    assert mesh.name == "LongHead" and {"hello_bob", "maybe_five"} <= set(bpy.data.actions.keys())

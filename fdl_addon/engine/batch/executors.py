@@ -9,6 +9,7 @@ same paths (shared storage); the outputs come back to this process, which writes
 from __future__ import annotations
 
 import multiprocessing
+import signal
 from collections.abc import Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
@@ -29,16 +30,24 @@ def in_process(jobs: Iterable[Job]) -> Iterator[Outcome]:
         yield render_line(job)
 
 
+def _ignore_interrupts() -> None:
+    """Ctrl-C is the parent's to handle: it stops handing out lines and lets the running ones end."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def in_processes(jobs: list[Job], n: int) -> Iterator[Outcome]:
     """``n`` worker processes (started fresh, not forked: the parent may hold threads)."""
-    pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"))
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_ignore_interrupts)
     try:
         futures = {pool.submit(render_line, job): job for job in jobs}
         for future in as_completed(futures):
+            job = futures.pop(future)            # drop each result once handed on (memory)
             try:
-                yield future.result()
+                outcome = future.result()
             except Exception as exc:  # noqa: BLE001 - a dead worker fails its line, not the batch
-                yield _lost(futures[future], exc)
+                outcome = _lost(job, exc)
+            yield outcome
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
@@ -49,11 +58,16 @@ def on_cluster(client, jobs: list[Job]) -> Iterator[Outcome]:
 
     futures = client.map(render_line, jobs, pure=False, key=[f"fdl-line-{job.name}-{job.key[:16]}" for job in jobs])
     by_key = {future.key: job for future, job in zip(futures, jobs, strict=True)}
-    for future in as_completed(futures, loop=client.loop):
+    finished = as_completed(futures, loop=client.loop)
+    del futures                                  # a held future keeps its result on the cluster
+    for future in finished:
+        job = by_key.pop(future.key)
         try:
-            yield future.result()
+            outcome = future.result()
         except Exception as exc:  # noqa: BLE001 - a lost task fails its line, not the batch
-            yield _lost(by_key[future.key], exc)
+            outcome = _lost(job, exc)
+        future.release()
+        yield outcome
 
 
 @contextmanager
