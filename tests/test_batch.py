@@ -204,6 +204,7 @@ def test_a_line_is_what_run_and_align_make(lines, tmp_path):
 @pytest.mark.parametrize("content, where, message", [
     ("name,speech\na,a.wav\n", ":1: ", "lacks the column transcript"),
     ("name,speech,transcript\na,a.wav,a.txt\na,b.wav,b.txt\n", ":3: ", "repeats line 2"),
+    ("name,speech,transcript\nTake,a.wav,a.txt\n\ntake,b.wav,b.txt\n", ":4: ", "repeats line 2"),
     ("name,speech,transcript\n../up,a.wav,a.txt\n", ":2: ", "cannot be a file name"),
     ("name,speech,transcript\n", ": ", "has no lines"),
     (b"name,speech,transcript\n\xff\xfe,a,b\n", ": ", "not UTF-8"),
@@ -226,7 +227,8 @@ def test_bad_template_and_bad_cells(lines, tmp_path):
     manifest.write_text(f"name,speech,transcript,fdl,expression,start\n"
                         f"a,,x.txt,,,\nb,{lines / 'bob_boxes.wav'},{lines / 'bob_boxes.txt'},{bad},,\n"
                         f"c,{lines / 'bob_boxes.wav'},{lines / 'bob_boxes.txt'},,grumpy,\n"
-                        f"d,{lines / 'bob_boxes.wav'},{lines / 'bob_boxes.txt'},,,soon\n", encoding="utf-8")
+                        f"d,{lines / 'bob_boxes.wav'},{lines / 'bob_boxes.txt'},,,soon\n"
+                        f"e,{lines / 'bob_boxes.wav'},{lines / 'bob_boxes.txt'},,,,7\n", encoding="utf-8")
     proc = batch(manifest, "--out", tmp_path / "out", timeout=60)
     assert proc.returncode == 2
     notes = {n: r["note"] for n, r in report(tmp_path / "out").items()}
@@ -234,6 +236,7 @@ def test_bad_template_and_bad_cells(lines, tmp_path):
     assert str(bad) in notes["b"] and "fps" in notes["b"]
     assert notes["c"] == f"{manifest}:4: unknown expression 'grumpy'"
     assert notes["d"] == f"{manifest}:5: start frame must be a whole number, got 'soon'"
+    assert notes["e"] == f"{manifest}:6: 7 fields, the header has 6"
 
 
 def test_progress_bar_on_a_terminal(lines, tmp_path):

@@ -1,10 +1,10 @@
 """Reading a batch manifest: a CSV with a header naming at least ``name``, ``speech``, ``transcript``.
 
 Optional columns: ``fdl`` (a template FDL scene for that line, instead of the command's
-``--fdl``), ``expression`` (an expression held for the whole line) and ``start`` (the frame at
-which the line starts, used when baking into Blender); other columns (notes, character, ...) are
-ignored. Paths are relative to the manifest. UTF-8 (a spreadsheet's byte-order mark is fine);
-blank rows are skipped.
+``--fdl``), ``expression`` (an expression held while the line is spoken, in place of the
+template's expression storyboard) and ``start`` (the frame at which the line starts, used when
+baking into Blender); other columns (notes, character, ...) are ignored. Paths are relative to
+the manifest. UTF-8 (a spreadsheet's byte-order mark is fine); blank rows are skipped.
 
 A row whose ``name`` is missing, unsafe as a file name or repeated makes the whole manifest bad
 (its outputs could not be told apart): :class:`FDLInputError` naming the manifest and line. Any
@@ -15,6 +15,7 @@ so that the line fails on its own while the others go on.
 from __future__ import annotations
 
 import csv
+import io
 import os
 import re
 from dataclasses import dataclass
@@ -83,7 +84,7 @@ def read_manifest(path: str | os.PathLike) -> list[Line]:
         raise FDLInputError("manifest is not UTF-8 text", path) from None
     except OSError as exc:
         raise FDLInputError(f"cannot read file: {exc.strerror}", path) from None
-    reader = csv.DictReader(text.splitlines(), skipinitialspace=True)
+    reader = csv.DictReader(io.StringIO(text, newline=""), skipinitialspace=True)
     try:
         header = [h.strip() for h in reader.fieldnames or []]
         reader.fieldnames = header
@@ -101,9 +102,9 @@ def read_manifest(path: str | os.PathLike) -> list[Line]:
             if not NAME.match(name):
                 raise FDLInputError(f"line name {name!r} cannot be a file name (use letters, digits, "
                                     "_ - . +, not starting with a dot)", path, lineno)
-            if name in seen:
-                raise FDLInputError(f"line name {name!r} repeats line {seen[name]}", path, lineno)
-            seen[name] = lineno
+            if name.casefold() in seen:          # (as file names they would clash on some systems)
+                raise FDLInputError(f"line name {name!r} repeats line {seen[name.casefold()]}", path, lineno)
+            seen[name.casefold()] = lineno
             lines.append(_line(name, row, lineno, base, len(header)))
     except csv.Error as exc:
         raise FDLInputError(f"malformed CSV: {exc}", path, reader.line_num) from None

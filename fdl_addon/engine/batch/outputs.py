@@ -76,9 +76,9 @@ def write_report(out: Path, entries: list[Entry], name: str = REPORT_NAME) -> Pa
 def summary(entries: list[Entry], seconds: float, workers: str) -> str:
     """The short human-readable table: counts, speed, then one row per failed line."""
     counts = {s: sum(e.status == s for e in entries) for s in (DONE, UNCHANGED, FAILED)}
-    rate = f", {counts[DONE] / seconds:.2f} lines/s done" if counts[DONE] and seconds > 0 else ""
-    rows = [f"{len(entries)} lines in {seconds:.1f} s on {workers}{rate}: "
-            + ", ".join(f"{n} {s}" for s, n in counts.items())]
+    rate = f" ({counts[DONE] / seconds:.2f} lines/s)" if counts[DONE] and seconds > 0 else ""
+    rows = [f"{len(entries)} lines in {seconds:.1f} s on {workers}: {counts[DONE]} {DONE}{rate}, "
+            f"{counts[UNCHANGED]} {UNCHANGED}, {counts[FAILED]} {FAILED}"]
     failed = [e for e in entries if e.status == FAILED]
     width = max((len(e.name) for e in failed), default=0)
     rows += [f"  {'FAILED':<7} {e.name:<{width}}  {e.note}" for e in failed]
