@@ -331,3 +331,23 @@ def test_scheduler_without_workers_is_one_line(lines, tmp_path, dask_scheduler):
     proc = batch(manifest, "--out", tmp_path / "out", "--scheduler", dask_scheduler[0], timeout=60)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1
     assert f"the Dask scheduler at {dask_scheduler[0]} has no workers" in proc.stderr
+
+
+def test_fingerprint_follows_every_input_and_setting(lines, tmp_path):
+    from fdl_addon.engine.batch.line import Settings, fingerprint
+    from fdl_addon.engine.storyboard import ExpressionEntry
+
+    wav, txt = lines / "bob_boxes.wav", lines / "bob_boxes.txt"
+    db = tmp_path / "mine.json"
+    db.write_text('{"expressions": {}}', encoding="utf-8")
+    base = fingerprint(wav, txt, Settings(databases=(db,)), None)
+    assert fingerprint(wav, txt, Settings(databases=(db,)), None) == base
+    variants = [fingerprint(lines / "maybe_vote.wav", txt, Settings(databases=(db,)), None),
+                fingerprint(wav, lines / "maybe_vote.txt", Settings(databases=(db,)), None),
+                fingerprint(wav, txt, Settings(fps=30, databases=(db,)), None),
+                fingerprint(wav, txt, Settings(seed=1, databases=(db,)), None),
+                fingerprint(wav, txt, Settings(expressions=(ExpressionEntry("joy", 10),), databases=(db,)), None),
+                fingerprint(wav, txt, Settings(databases=(db,)), "joy")]
+    db.write_text('{"expressions": {"smirk": {"12": 100}}}', encoding="utf-8")
+    variants.append(fingerprint(wav, txt, Settings(databases=(db,)), None))
+    assert len({base, *variants}) == len(variants) + 1

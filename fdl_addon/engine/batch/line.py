@@ -9,6 +9,7 @@ raises and never writes: the process that reads the manifest writes every output
 from __future__ import annotations
 
 import hashlib
+import importlib.metadata
 import json
 import threading
 import time
@@ -19,13 +20,10 @@ from pathlib import Path
 
 from ..errors import FDLInputError
 from ..expressions import ExpressionDatabase
-from ..fapdata import DATA_DIR
 from ..storyboard import ExpressionEntry, EyeEntry
 
-#: Bump when the outputs of unchanged inputs change, so that a rerun redoes finished lines.
-OUTPUT_FORMAT = 1
-#: The bundled tables every line depends on (users may edit them).
-DATA_FILES = (DATA_DIR / "visemes.json", DATA_DIR / "expressions.json")
+#: The engine's own files: its code and bundled tables (users may edit the tables).
+ENGINE_DIR = Path(__file__).resolve().parents[1]
 # One PocketSphinx decoder per process, cached by the aligner, is not safe to share between
 # threads (a Dask worker may run several tasks at once): one alignment at a time per process.
 _ALIGN_LOCK = threading.Lock()
@@ -98,13 +96,22 @@ def _file_digest(path: Path) -> str:
         raise FDLInputError(f"cannot read file: {exc.strerror}", path) from None
 
 
+@lru_cache(maxsize=1)
+def engine_digest() -> str:
+    """SHA-256 of the engine itself: its code and data files and the PocketSphinx version, so that
+    a new version of either redoes the lines it may change."""
+    digest = hashlib.sha256(importlib.metadata.version("pocketsphinx").encode())
+    for path in sorted(p for p in ENGINE_DIR.rglob("*") if p.suffix in (".py", ".json")):
+        digest.update(path.relative_to(ENGINE_DIR).as_posix().encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
+
+
 def fingerprint(speech: Path, transcript: Path, settings: Settings, expression: str | None) -> str:
-    """SHA-256 of everything a line's outputs depend on: the contents of its recording, transcript,
-    expression databases and the bundled tables, and its settings (FDLInputError if a file is
-    missing)."""
+    """SHA-256 of everything a line's outputs depend on: the contents of its recording, transcript
+    and expression databases, its settings and the engine (FDLInputError if a file is missing)."""
     described = {f.name: repr(getattr(settings, f.name)) for f in fields(settings) if f.name != "databases"}
-    described.update(format=OUTPUT_FORMAT, expression=expression,
-                     files=[_file_digest(p) for p in (speech, transcript, *settings.databases, *DATA_FILES)])
+    described.update(engine=engine_digest(), expression=expression,
+                     files=[_file_digest(p) for p in (speech, transcript, *settings.databases)])
     return hashlib.sha256(json.dumps(described, sort_keys=True).encode()).hexdigest()
 
 

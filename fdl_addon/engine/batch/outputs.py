@@ -1,9 +1,9 @@
 """A batch's output folder: per line ``NAME.fap``, ``NAME.tsv`` and ``NAME.sha256``, plus the report.
 
-``NAME.sha256`` holds the fingerprint of the inputs and settings the line's outputs were made
-from; it is written last (each file atomically), so a line counts as finished only when both its
-outputs are whole and belong to its current inputs. A line that fails loses its old outputs: the
-folder never holds outputs that do not match the manifest.
+``NAME.sha256`` holds the fingerprint of the inputs, settings and engine the line's outputs were
+made from (:func:`.line.fingerprint`); it is written last (each file atomically), so a line counts
+as finished only when both its outputs are whole and belong to its current inputs. A line that
+fails loses its old outputs: the folder never holds outputs that do not match the manifest.
 
 ``batch-report.csv`` lists every line of the last run: ``name,status,seconds,note`` with status
 ``done``, ``unchanged`` (skipped: finished before with the same fingerprint) or ``failed`` (note:
