@@ -100,7 +100,11 @@ def _file_digest(path: Path) -> str:
 def engine_digest() -> str:
     """SHA-256 of the engine itself: its code and data files and the PocketSphinx version, so that
     a new version of either redoes the lines it may change."""
-    digest = hashlib.sha256(importlib.metadata.version("pocketsphinx").encode())
+    try:
+        aligner = importlib.metadata.version("pocketsphinx")
+    except importlib.metadata.PackageNotFoundError:
+        aligner = "unknown"
+    digest = hashlib.sha256(aligner.encode())
     for path in sorted(p for p in ENGINE_DIR.rglob("*") if p.suffix in (".py", ".json")):
         digest.update(path.relative_to(ENGINE_DIR).as_posix().encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()
