@@ -3,11 +3,12 @@
 The lines are the real read speech of ``../shared/real-speech`` (80 sentences of 2-5 s, 8 speakers)
 when it is there, else sentences synthesised with espeak-ng. Each figure is the wall clock of a
 whole ``python -m fdl_addon.engine batch`` command (interpreter start, worker start, model loading
-included) into a fresh folder. Printed beside them: the baseline of today's way, one ``align``
-process per line (on the first ``--naive`` lines), and a rerun over the finished lines, which
-should do nothing. The outputs of every job count are compared byte for byte.
+included) into a fresh folder, the best of ``--repeat`` runs made in turn with each job count.
+Printed beside them: the baseline of today's way, one ``align`` process per line (on the first
+``--naive`` lines), and a rerun over the finished lines, which should do nothing. The outputs of
+every job count are compared byte for byte.
 
-    .venv/bin/python bench/batch.py [--lines 80] [--jobs 2] [--naive 8] [--speech DIR]
+    .venv/bin/python bench/batch.py [--lines 80] [--jobs 2] [--naive 8] [--repeat 2] [--speech DIR]
 
 Goal on 2 cores: 2 jobs >= 1.6x the lines per second of 1 job (the machine must be otherwise idle).
 """
@@ -17,7 +18,6 @@ from __future__ import annotations
 import argparse
 import csv
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -68,6 +68,7 @@ def main() -> None:
     parser.add_argument("--lines", type=int, default=80)
     parser.add_argument("--jobs", type=int, default=2, help="the job count compared with 1 (2)")
     parser.add_argument("--naive", type=int, default=8, help="lines for the one-process-per-line baseline")
+    parser.add_argument("--repeat", type=int, default=2, help="runs per job count, the best counts (2)")
     parser.add_argument("--speech", type=Path, default=REPO.parent / "shared" / "real-speech")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
@@ -84,17 +85,19 @@ def main() -> None:
         naive = lines[:args.naive]
         took = sum(engine("align", wav, txt, "--phonemes", tmp / f"naive_{name}.tsv") for name, wav, txt in naive)
         print(f"  one align process per line: {len(naive) / took:6.2f} lines/s (on {len(naive)} lines)")
-        rates, results = {}, {}
-        for jobs in (1, args.jobs):
-            out = tmp / f"out{jobs}"
-            took = engine("batch", manifest, "--out", out, "--jobs", jobs)
-            rates[jobs], results[jobs] = len(lines) / took, outputs(out)
-            print(f"  batch --jobs {jobs}: {rates[jobs]:6.2f} lines/s ({took:.1f} s)")
+        times, results = {1: [], args.jobs: []}, {}
+        for attempt in range(args.repeat):          # interleaved, so that a busy spell hits both
+            for jobs in times:
+                out = tmp / f"out{jobs}_{attempt}"
+                times[jobs].append(engine("batch", manifest, "--out", out, "--jobs", jobs))
+                results.setdefault(jobs, outputs(out))
+        rates = {jobs: len(lines) / min(t) for jobs, t in times.items()}
+        for jobs, t in times.items():
+            print(f"  batch --jobs {jobs}: {rates[jobs]:6.2f} lines/s (best of {', '.join(f'{x:.1f}' for x in t)} s)")
         print(f"  speed-up of {args.jobs} jobs over 1: {rates[args.jobs] / rates[1]:.2f}x; "
               f"outputs identical: {results[1] == results[args.jobs]}")
-        took = engine("batch", manifest, "--out", tmp / "out1", "--jobs", 1)
+        took = engine("batch", manifest, "--out", tmp / "out1_0", "--jobs", 1)
         print(f"  rerun over the finished lines: {took:.2f} s for {len(lines)} lines (nothing to do)")
-        shutil.rmtree(tmp / "out1")
 
 
 if __name__ == "__main__":
