@@ -126,10 +126,16 @@ def bake_lines(out: Path, lines: list[Line], entries: dict[str, Entry], mesh, ar
 
 
 def run(args, log=print) -> int:
-    """The whole job: engine batch, then bake, save and report; the exit code."""
+    """The whole job: open the head (a bad rig fails before any work), run the engine batch, bake,
+    save and report; the exit code."""
     started = time.perf_counter()
     out = Path(args.out)
     rig_file, object_name = _rig_source(args)
+    stem = rig_file.stem if rig_file else (Path(bpy.data.filepath).stem if bpy.data.filepath else "lines")
+    target = out / f"{stem}.blend"
+    rig_key = _rig_key(rig_file, object_name)
+    reused = _open_head(target, rig_file, object_name, rig_key)
+    mesh, armature = rigmap.find_rig(None, object_name)
     progress = Progress()
     captured = []
     try:
@@ -138,11 +144,6 @@ def run(args, log=print) -> int:
     finally:
         progress.close()
     log(result.table)
-    stem = rig_file.stem if rig_file else (Path(bpy.data.filepath).stem if bpy.data.filepath else "lines")
-    target = out / f"{stem}.blend"
-    rig_key = _rig_key(rig_file, object_name)
-    reused = _open_head(target, rig_file, object_name, rig_key)
-    mesh, armature = rigmap.find_rig(None, object_name)
     entries = {e.name: e for e in result.entries}
     report, changed = bake_lines(out, captured[0].lines, entries, mesh, armature)
     if changed or not reused:

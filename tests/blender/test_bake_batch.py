@@ -108,3 +108,11 @@ def test_blender_command_bakes_onto_an_object_of_the_open_file(lines):
     bpy.ops.wm.open_mainfile(filepath=str(out / "long_head.blend"), load_ui=False)
     mesh, _ = rigmap.find_rig(None)
     assert mesh.name == "LongHead" and {"hello_bob", "maybe_five"} <= set(bpy.data.actions.keys())
+
+
+def test_wrong_head_fails_before_any_line_runs(lines):
+    done = run(manifest(lines, {}), "--rig", RIG_FILES["round"], "--object", "Nobody", "--out", lines / "out")
+    assert done.returncode == 2
+    errors = [ln for ln in done.stderr.splitlines() if ln.startswith("fdl_addon:")]
+    assert len(errors) == 1 and "Nobody" in errors[0]
+    assert not (lines / "out").exists()
