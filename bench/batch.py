@@ -6,8 +6,8 @@ whole ``python -m fdl_addon.engine batch`` command (interpreter start, worker st
 included) into a fresh folder, the best of ``--repeat`` runs made in turn with each job count.
 Printed beside them: the baseline of today's way, one ``align`` process per line (on the first
 ``--naive`` lines), and a rerun over the finished lines, which should do nothing. The outputs of
-every job count are compared byte for byte. The CPU seconds of each run (workers included) show
-how much of the machine it got: on a shared machine the wall clock of N jobs suffers first.
+every job count are compared byte for byte. Beside each figure: how busy the whole machine was
+during that run (on an idle machine about 100/N % for 1 job; more means others shared the cores).
 
     .venv/bin/python bench/batch.py [--lines 80] [--jobs 2] [--naive 8] [--repeat 2] [--speech DIR]
 
@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import csv
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -50,19 +49,26 @@ def spoken_lines(folder: Path, n: int) -> list[tuple[str, Path, Path]]:
     return lines
 
 
-def engine(*args, cpu: list | None = None) -> float:
-    """Wall-clock seconds of one engine command; its CPU seconds (workers included) go to ``cpu``."""
+def busy_jiffies() -> tuple[int, int]:
+    """(busy, total) CPU time of the whole machine so far, in jiffies (Linux)."""
+    fields = [int(x) for x in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    idle = fields[3] + fields[4]
+    return sum(fields) - idle, sum(fields)
+
+
+def engine(*args, busy: list | None = None) -> float:
+    """Wall-clock seconds of one engine command; how busy the whole machine was goes to ``busy``."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]))
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    before = busy_jiffies()
     started = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "fdl_addon.engine", *map(str, args)], env=env, cwd=REPO,
                           capture_output=True, text=True)
     took = time.perf_counter() - started
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    after = busy_jiffies()
     if proc.returncode != 0:
         sys.exit(f"{args[0]} failed: {proc.stderr.strip()}")
-    if cpu is not None:
-        cpu.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+    if busy is not None:
+        busy.append((after[0] - before[0]) / max(after[1] - before[1], 1))
     return took
 
 
@@ -92,17 +98,17 @@ def main() -> None:
         naive = lines[:args.naive]
         took = sum(engine("align", wav, txt, "--phonemes", tmp / f"naive_{name}.tsv") for name, wav, txt in naive)
         print(f"  one align process per line: {len(naive) / took:6.2f} lines/s (on {len(naive)} lines)")
-        times, cpus, results = {1: [], args.jobs: []}, {1: [], args.jobs: []}, {}
+        times, busy, results = {1: [], args.jobs: []}, {1: [], args.jobs: []}, {}
         for attempt in range(args.repeat):          # interleaved, so that a busy spell hits both
             for jobs in times:
                 out = tmp / f"out{jobs}_{attempt}"
-                times[jobs].append(engine("batch", manifest, "--out", out, "--jobs", jobs, cpu=cpus[jobs]))
+                times[jobs].append(engine("batch", manifest, "--out", out, "--jobs", jobs, busy=busy[jobs]))
                 results.setdefault(jobs, outputs(out))
         rates = {jobs: len(lines) / min(t) for jobs, t in times.items()}
         for jobs, t in times.items():
-            cpu = min(cpus[jobs])
+            best = t.index(min(t))
             print(f"  batch --jobs {jobs}: {rates[jobs]:6.2f} lines/s (best of {', '.join(f'{x:.1f}' for x in t)} s; "
-                  f"CPU {cpu:.1f} s: it had {100 * cpu / (min(t) * jobs):.0f} % of {jobs} core(s))")
+                  f"machine {100 * busy[jobs][best]:.0f} % busy during it)")
         print(f"  speed-up of {args.jobs} jobs over 1: {rates[args.jobs] / rates[1]:.2f}x; "
               f"outputs identical: {results[1] == results[args.jobs]}")
         took = engine("batch", manifest, "--out", tmp / "out1_0", "--jobs", 1)

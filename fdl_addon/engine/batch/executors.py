@@ -35,10 +35,24 @@ def _ignore_interrupts() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+#: What a worker needs, imported once by the fork server rather than by every worker.
+PRELOAD = ["fdl_addon.engine.batch.line", "fdl_addon.engine.lipsync.align", "fdl_addon.engine.lipsync.module",
+           "fdl_addon.engine.scene", "fdl_addon.engine.fapfile", "pocketsphinx"]
+
+
+def _start_method():
+    """Workers forked from a fork server that imported the engine once (never from this process,
+    which may hold threads: the progress bar's, Blender's); spawned where there is no fork (Windows)."""
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        context = multiprocessing.get_context("forkserver")
+        context.set_forkserver_preload(PRELOAD)
+        return context
+    return multiprocessing.get_context("spawn")
+
+
 def in_processes(jobs: list[Job], n: int) -> Iterator[Outcome]:
-    """``n`` worker processes (started fresh, not forked: the parent may hold threads)."""
-    pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_ignore_interrupts)
+    """``n`` worker processes, each aligning line after line with the model it loaded."""
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=_start_method(), initializer=_ignore_interrupts)
     try:
         futures = {pool.submit(render_line, job): job for job in jobs}
         for future in as_completed(futures):
