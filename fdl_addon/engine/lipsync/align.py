@@ -23,7 +23,7 @@ from ..errors import AudioError
 from ..limits import MAX_SCENE_SECONDS, check_words
 from .audio import Audio, audio_of, duration, pcm_gain, read_audio
 from .chunking import FRAME, MAX_CHUNK, Activity, activity
-from .decoder import BEAMS, MIN_PHONE_FRAMES, Token, decoder, tokens_of
+from .decoder import BEAMS, MIN_PHONE_FRAMES, Token, decoder, start_recording, tokens_of
 from .longform import align_blocks
 from .refine import refine_pause_edges
 from .text import Word, normalise, read_transcript
@@ -77,6 +77,7 @@ def align(audio: Audio, words: list[Word], text_path: str | os.PathLike | None =
     """Align ``words`` to ``audio``; warns (TranscriptMismatchWarning) when they do not match.
 
     Recordings longer than ``max_chunk`` seconds are aligned in blocks (bounded memory)."""
+    start_recording()
     tokens = tokens_of(words)
     act = activity(audio.samples, audio.rate)
     duration = audio.duration

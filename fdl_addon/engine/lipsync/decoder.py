@@ -20,7 +20,6 @@ from __future__ import annotations
 import os
 import re
 from dataclasses import dataclass
-from functools import lru_cache
 
 from .pronounce import lexicon, pronunciations
 from .text import Word
@@ -60,14 +59,27 @@ def tokens_of(words: list[Word]) -> list[Token]:
     return out
 
 
-@lru_cache(maxsize=2)
+#: The grammar decoders made so far in this process, by beam.
+_DECODERS: dict[float, object] = {}
+
+
 def decoder(beam: float):
     """A grammar decoder with ``beam`` as every beam (one per process and beam). It starts with an
     empty dictionary (loading the model's 135 000 words took 0.1 s of every process): the words of
     each grammar are added by :func:`register`."""
-    from pocketsphinx import Decoder  # imported late: the rest of the engine must not need it
-    return Decoder(lm=None, dict=os.devnull, loglevel="FATAL", bestpath=False, beam=beam, wbeam=beam,
-                   pbeam=beam, fsgusefiller=False)
+    if beam not in _DECODERS:
+        from pocketsphinx import Decoder  # imported late: the rest of the engine must not need it
+        _DECODERS[beam] = Decoder(lm=None, dict=os.devnull, loglevel="FATAL", bestpath=False, beam=beam,
+                                  wbeam=beam, pbeam=beam, fsgusefiller=False)
+    return _DECODERS[beam]
+
+
+def start_recording() -> None:
+    """Start the next recording from the model's own cepstral mean. PocketSphinx carries it over
+    from one utterance to the next, so without this a line's alignment would depend on the lines
+    aligned before it in the same process (one job, N jobs and ``align`` alone would disagree)."""
+    for dec in _DECODERS.values():
+        dec.reinit_feat()
 
 
 def register(dec, tokens: list[Token]) -> None:

@@ -1,0 +1,123 @@
+"""Where lines run: in this process, in worker processes, or on a Dask distributed cluster.
+
+Each executor takes the jobs and yields their :class:`~.line.Outcome` as they finish. Worker
+processes live for the whole batch, so each loads the acoustic model once. On a cluster the
+workers need only this package installed and the recordings, transcripts and templates under the
+same paths (shared storage); the outputs come back to this process, which writes them.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import signal
+from collections.abc import Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
+
+from ..errors import FDLInputError
+from .line import Job, Outcome, render_line
+
+#: Seconds to wait for the Dask scheduler to answer.
+CONNECT_TIMEOUT = 5
+
+
+def _lost(job: Job, exc: BaseException) -> Outcome:
+    return Outcome(job.name, job.key, note=f"the worker running it failed: {type(exc).__name__}: {exc}")
+
+
+def in_process(jobs: Iterable[Job]) -> Iterator[Outcome]:
+    for job in jobs:
+        yield render_line(job)
+
+
+def _ignore_interrupts() -> None:
+    """Ctrl-C is the parent's to handle: it stops handing out lines and lets the running ones end."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+#: What a worker needs, imported once by the fork server rather than by every worker.
+PRELOAD = ["fdl_addon.engine.batch.line", "fdl_addon.engine.lipsync.align", "fdl_addon.engine.lipsync.module",
+           "fdl_addon.engine.scene", "fdl_addon.engine.fapfile", "pocketsphinx"]
+
+
+def _start_method():
+    """Workers forked from a fork server that imported the engine once (never from this process,
+    which may hold threads: the progress bar's, Blender's); spawned where there is no fork (Windows)."""
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        context = multiprocessing.get_context("forkserver")
+        context.set_forkserver_preload(PRELOAD)
+        return context
+    return multiprocessing.get_context("spawn")
+
+
+def in_processes(jobs: list[Job], n: int) -> Iterator[Outcome]:
+    """``n`` worker processes, each aligning line after line with the model it loaded."""
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=_start_method(), initializer=_ignore_interrupts)
+    try:
+        futures = {pool.submit(render_line, job): job for job in jobs}
+        for future in as_completed(futures):
+            job = futures.pop(future)            # drop each result once handed on (memory)
+            try:
+                outcome = future.result()
+            except Exception as exc:  # noqa: BLE001 - a dead worker fails its line, not the batch
+                outcome = _lost(job, exc)
+            yield outcome
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def on_cluster(client, jobs: list[Job]) -> Iterator[Outcome]:
+    """The Dask distributed cluster of ``client`` runs the jobs."""
+    from distributed import as_completed
+
+    futures = client.map(render_line, jobs, pure=False, key=[f"fdl-line-{job.name}-{job.key[:16]}" for job in jobs])
+    by_key = {future.key: job for future, job in zip(futures, jobs, strict=True)}
+    finished = as_completed(futures, loop=client.loop)
+    del futures                                  # a held future keeps its result on the cluster
+    for future in finished:
+        job = by_key.pop(future.key)
+        try:
+            outcome = future.result()
+        except Exception as exc:  # noqa: BLE001 - a lost task fails its line, not the batch
+            outcome = _lost(job, exc)
+        future.release()
+        yield outcome
+
+
+@contextmanager
+def connected(address: str):
+    """A Dask client of the scheduler at ``address`` (``tcp://HOST:PORT``), closed afterwards."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise FDLInputError("--scheduler needs dask.distributed: pip install 'dask[distributed]'") from None
+    try:
+        client = Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        raise FDLInputError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+    try:
+        try:
+            client.wait_for_workers(1, timeout=CONNECT_TIMEOUT)
+        except TimeoutError:
+            raise FDLInputError(f"the Dask scheduler at {address} has no workers "
+                                f"(none joined within {CONNECT_TIMEOUT} s)") from None
+        yield client
+    finally:
+        client.close()
+
+
+@contextmanager
+def executor(n_jobs: int, scheduler: str | None = None):
+    """A function running jobs: on the cluster of ``scheduler`` (connected first, so that a wrong
+    address fails before any work), else in up to ``n_jobs`` processes."""
+    if scheduler:
+        with connected(scheduler) as client:
+            yield lambda jobs: on_cluster(client, jobs)
+        return
+
+    def local(jobs: list[Job]) -> Iterator[Outcome]:
+        if n_jobs > 1 and len(jobs) > 1:
+            return in_processes(jobs, min(n_jobs, len(jobs)))
+        return in_process(jobs)
+
+    yield local
