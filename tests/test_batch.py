@@ -21,7 +21,7 @@ import pytest
 from fdltest import REPO, SHARED, run_engine
 
 from fdl_addon.engine.fapfile import read_fap
-from fdl_addon.engine.lipsync.audio import read_wav
+from fdl_addon.engine.lipsync.audio import read_audio
 
 pytestmark = pytest.mark.skipif(not shutil.which("espeak-ng"), reason="needs espeak-ng")
 
@@ -108,7 +108,7 @@ def test_one_job_finishes_every_good_line(one_job, lines, tmp_path):
     check_batch(proc, out)
     for name, (words, _) in LINES.items():
         stream = read_fap(out / f"{name}.fap")
-        duration = read_wav(lines / f"{name}.wav").duration
+        duration = read_audio(lines / f"{name}.wav").duration
         assert stream.fps == 25 and stream.n_frames == pytest.approx(duration * 25, abs=1)
         tsv = (out / f"{name}.tsv").read_text(encoding="utf-8").splitlines()
         assert tsv[0] == "start\tend\tphoneme\tword"
@@ -182,7 +182,7 @@ def test_a_line_is_what_run_and_align_make(lines, tmp_path):
     proc = batch(manifest, "--out", out, "--fdl", tmp_path / "template.fdl", "--jobs", "1")
     assert proc.returncode == 0, proc.stderr
     assert read_fap(out / "plain.fap").fps == 30
-    frames = math.ceil(read_wav(wav).duration * 30)        # the expression column lasts the speech
+    frames = math.ceil(read_audio(wav).duration * 30)        # the expression column lasts the speech
     scenes = {"plain": TEMPLATE,
               "sad": TEMPLATE.replace('expressionScript = "moods.sb"', 'expressionScript = "none"')
               + f'expressions = {{ {{"sadness", {frames}}} }}\n'}
@@ -201,8 +201,19 @@ def test_a_line_is_what_run_and_align_make(lines, tmp_path):
     assert (tmp_path / "aligned.tsv").read_bytes() == (out / "plain.tsv").read_bytes()
 
 
+def test_a_line_without_transcript_is_recognised(lines, tmp_path):
+    manifest = tmp_path / "m.csv"
+    manifest.write_text(f"name,speech\nbob,{lines / 'bob_boxes.wav'}\n", encoding="utf-8")
+    proc = batch(manifest, "--out", tmp_path / "out", "--jobs", "1", timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert report(tmp_path / "out")["bob"]["status"] == "done"
+    rows = [r.split("\t") for r in (tmp_path / "out" / "bob.tsv").read_text(encoding="utf-8").splitlines()[1:]]
+    assert sum(1 for r in rows if r[3]) >= 3                      # words were recognised and aligned
+    assert read_fap(tmp_path / "out" / "bob.fap").values[:, 2].max() > 100
+
+
 @pytest.mark.parametrize("content, where, message", [
-    ("name,speech\na,a.wav\n", ":1: ", "lacks the column transcript"),
+    ("name,transcript\na,a.txt\n", ":1: ", "lacks the column speech"),
     ("name,speech,transcript\na,a.wav,a.txt\na,b.wav,b.txt\n", ":3: ", "repeats line 2"),
     ("name,speech,transcript\nTake,a.wav,a.txt\n\ntake,b.wav,b.txt\n", ":4: ", "repeats line 2"),
     ("name,speech,transcript\n../up,a.wav,a.txt\n", ":2: ", "cannot be a file name"),

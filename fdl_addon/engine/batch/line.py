@@ -63,7 +63,7 @@ class Job:
 
     name: str
     speech: Path
-    transcript: Path
+    transcript: Path | None         # None: the words are recognised
     settings: Settings
     expression: str | None
     key: str
@@ -110,16 +110,17 @@ def engine_digest() -> str:
     return digest.hexdigest()
 
 
-def fingerprint(speech: Path, transcript: Path, settings: Settings, expression: str | None) -> str:
+def fingerprint(speech: Path, transcript: Path | None, settings: Settings, expression: str | None) -> str:
     """SHA-256 of everything a line's outputs depend on: the contents of its recording, transcript
     and expression databases, its settings and the engine (FDLInputError if a file is missing)."""
     described = {f.name: repr(getattr(settings, f.name)) for f in fields(settings) if f.name != "databases"}
     described.update(engine=engine_digest(), expression=expression,
-                     files=[_file_digest(p) for p in (speech, transcript, *settings.databases)])
+                     transcript=None if transcript is None else _file_digest(transcript),
+                     files=[_file_digest(p) for p in (speech, *settings.databases)])
     return hashlib.sha256(json.dumps(described, sort_keys=True).encode()).hexdigest()
 
 
-def align_line(speech: Path, transcript: Path):
+def align_line(speech: Path, transcript: Path | None):
     """The line's phoneme alignment: the batch's one call into the aligner. Each process loads the
     acoustic model on its first line and keeps it (the aligner caches its decoders)."""
     from ..lipsync.align import align_files

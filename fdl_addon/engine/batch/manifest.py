@@ -1,6 +1,7 @@
-"""Reading a batch manifest: a CSV with a header naming at least ``name``, ``speech``, ``transcript``.
+"""Reading a batch manifest: a CSV with a header naming at least ``name`` and ``speech``.
 
-Optional columns: ``fdl`` (a template FDL scene for that line, instead of the command's
+Optional columns: ``transcript`` (the words said; without one, or with an empty cell, they are
+recognised from the recording), ``fdl`` (a template FDL scene for that line, instead of the command's
 ``--fdl``), ``expression`` (an expression held while the line is spoken, in place of the
 template's expression storyboard) and ``start`` (the frame at which the line starts, used when
 baking into Blender); other columns (notes, character, ...) are ignored. Paths are relative to
@@ -23,7 +24,7 @@ from pathlib import Path
 
 from ..errors import FDLInputError
 
-REQUIRED = ("name", "speech", "transcript")
+REQUIRED = ("name", "speech")
 MAX_MANIFEST_BYTES = 64 * 1024 * 1024
 #: Line names become file names: letters, digits and ``_ - . +``, not starting with a dot.
 NAME = re.compile(r"^[\w+\-][\w+.\-]*$")
@@ -65,8 +66,6 @@ def _line(name: str, row: dict, lineno: int, base: Path, fields: int) -> Line:
         problem = f"{fields + len(row[None])} fields, the header has {fields}"
     elif speech is None:
         problem = "no speech recording given"
-    elif transcript is None:
-        problem = "no transcript given (alignment needs the words said)"
     return Line(name, lineno, speech, transcript, _path(row.get("fdl"), base),
                 (row.get("expression") or "").strip() or None, start, problem)
 
