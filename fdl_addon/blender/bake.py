@@ -188,8 +188,10 @@ def _with_line(message: str, source: str) -> str:
 
 
 def bake(stream: FapStream, mesh, armature=None, *, scene=None, start_frame: int = 1, fit_scene: bool = False,
-         influence: float = 1.0, lips_pairing: bool = True) -> BakeReport:
+         influence: float = 1.0, lips_pairing: bool = True, action_name: str | None = None) -> BakeReport:
     """Bake ``stream`` onto the rig ``mesh`` (and its ``armature``); returns what was done.
+    ``action_name`` bakes into an action of that name (one per dialogue line, for the NLA) instead
+    of the head's own bake action.
 
     The stream is resampled to the scene's frame rate, unless ``fit_scene`` makes the scene follow
     the stream. The bake plays from its NLA track with ``influence``; the rig's own settings
@@ -210,7 +212,8 @@ def bake(stream: FapStream, mesh, armature=None, *, scene=None, start_frame: int
     channels = plan.forward(stream.values, mapped)
     frames = start_frame + np.arange(stream.n_frames, dtype=np.float64)
 
-    action = baked_action(mesh) or action_api.ensure_action(action_name_for(mesh))
+    action = action_api.ensure_action(action_name) if action_name else \
+        baked_action(mesh) or action_api.ensure_action(action_name_for(mesh))
     curves, overridden, modes = 0, [], {}
     key = mesh.data.shape_keys
     if key is not None:

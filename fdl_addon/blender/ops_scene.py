@@ -26,7 +26,15 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..engine.errors import FDLInputError
 from . import action_api, bake, pipeline, rigmap
-from .opsutil import FDLOperator, head_of, mapped_head_reason, scene_file_reason, scene_path, settings
+from .opsutil import (
+    FDLOperator,
+    head_of,
+    mapped_head_reason,
+    marked_vertices_reason,
+    scene_file_reason,
+    scene_path,
+    settings,
+)
 from .props import look_overrides
 
 
@@ -359,12 +367,7 @@ class FDL_OT_mark_feature_point(FDLOperator, bpy.types.Operator):
 
     @classmethod
     def disabled_reason(cls, context):
-        obj = context.edit_object
-        if obj is None or obj.type != "MESH":
-            return "Select vertices of a head mesh in Edit Mode"
-        if obj.data.total_vert_sel == 0:
-            return "Select the vertices that mark the feature point"
-        return None
+        return marked_vertices_reason(context)
 
     def execute(self, context):
         obj = context.edit_object

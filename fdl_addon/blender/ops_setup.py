@@ -15,7 +15,7 @@ import bpy
 
 from ..retarget import conventions, propose
 from . import calibrate, headsetup, rigmap, shapekeys
-from .opsutil import FDLOperator, head_of, settings
+from .opsutil import FDLOperator, head_of, marked_vertices_reason, settings
 
 REPORT_SUFFIX = ".fapreport.txt"
 
@@ -111,12 +111,7 @@ class FDL_OT_mark_mirrored(FDLOperator, bpy.types.Operator):
 
     @classmethod
     def disabled_reason(cls, context):
-        obj = context.edit_object
-        if obj is None or obj.type != "MESH":
-            return "Select vertices of a head mesh in Edit Mode"
-        if obj.data.total_vert_sel == 0:
-            return "Select the vertices that mark the feature point"
-        return None
+        return marked_vertices_reason(context)
 
     def execute(self, context):
         obj = context.edit_object

@@ -37,6 +37,16 @@ def mapped_head_reason(context) -> str | None:
     return None
 
 
+def marked_vertices_reason(context) -> str | None:
+    """Why no feature point can be marked from the selection (None when it can)."""
+    obj = context.edit_object
+    if obj is None or obj.type != "MESH":
+        return "Select vertices of a head mesh in Edit Mode"
+    if obj.data.total_vert_sel == 0:
+        return "Select the vertices that mark the feature point"
+    return None
+
+
 def scene_path(context) -> Path | None:
     text = settings(context).fdl_path
     return Path(bpy.path.abspath(text)) if text else None

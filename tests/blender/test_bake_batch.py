@@ -61,8 +61,12 @@ def test_each_line_becomes_its_own_action_and_a_rerun_does_nothing(lines):
     for name, start in (("hello_bob", 1), ("maybe_five", 101)):
         action = bpy.data.actions[name]
         assert action_api.is_owned(action) and action.use_fake_user
-        frames = read_fap(out / f"{name}.fap").n_frames
-        assert tuple(action["fdl_frames"]) == (start, start + frames - 1)
+        line = read_fap(out / f"{name}.fap")
+        first, last = action["fdl_frames"]
+        frames = last - first + 1
+        scene_fps = bpy.context.scene.render.fps / bpy.context.scene.render.fps_base
+        # the line keeps its length in seconds at the shot's frame rate (within a frame)
+        assert first == start and abs(frames / scene_fps - line.n_frames / line.fps) <= 1 / scene_fps
         curves = list(action_api.channelbag(action, action_api.ensure_slot(action, key)).fcurves)
         assert curves and all(len(c.keyframe_points) == frames for c in curves)
         assert curves[0].keyframe_points[0].co[0] == start

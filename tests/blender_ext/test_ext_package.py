@@ -91,8 +91,9 @@ def test_bundled_requirements_are_the_project_dependencies_blender_lacks():
     names = {d.split(">")[0].split("=")[0].split("<")[0].strip() for d in project["dependencies"]}
     bundled = {r.split("==")[0] for r in build_extension.REQUIREMENTS}
     # Blender ships numpy; the zip carries the plain headless OpenCV, the smallest build with every
-    # call the add-on makes, where development installs the contrib build.
-    assert names - bundled == {"numpy", "opencv-contrib-python-headless"}
+    # call the add-on makes, where development installs the contrib build; the batch command's
+    # progress bar (tqdm) and cluster (Dask) are optional and belong to the command line.
+    assert names - bundled == {"numpy", "opencv-contrib-python-headless", "tqdm", "dask[distributed]"}
     assert bundled - names == {"opencv-python-headless"}
 
 
