@@ -1,11 +1,11 @@
-"""Operators of the FDL panel: choose the scene, bake (with progress, cancellable), clear, import and
-export ``.fap``, generate FAP shape keys, and mark feature points.
+"""Operators of the FDL panel: choose the scene, bake (with progress, cancellable), clear, reset word
+nudges, import and export ``.fap``, generate FAP shape keys, and mark feature points.
 
 Each one is a thin wrapper over the Blender layer's functions (:mod:`.pipeline`, :mod:`.fapio`,
 :mod:`.shapekeys`). Baking from the UI runs the engine on a worker thread (:class:`BakeTask`:
 the engine touches no Blender data) and bakes on the main thread when it is done, onto the head and
-with the settings captured when it started (:class:`BakeTarget`, the head's look controls
-included); Esc stops the worker. From scripts
+with the settings captured when it started (:class:`BakeTarget`, the head's look controls, speech
+strip and word nudges included); Esc stops the worker. From scripts
 and in the background (``execute``) it runs in one go. Every operator that changes the file is
 undoable (``'UNDO'``).
 """
@@ -25,7 +25,7 @@ from bpy.props import BoolProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..engine.errors import FDLInputError
-from . import action_api, bake, pipeline, rigmap
+from . import action_api, bake, pipeline, rigmap, speech_timing
 from .opsutil import FDLOperator, head_of, mapped_head_reason, scene_file_reason, scene_path, settings
 from .props import look_overrides
 
@@ -49,18 +49,22 @@ class BakeTarget:
     fit_scene: bool
     influence: float
     look: tuple[tuple[str, float | None], ...] = ()     # the head's look overrides (FDL scenes only)
+    speech: speech_timing.SpeechChoice | None = None    # its speech strip and nudges (FDL scenes only)
 
     @classmethod
     def capture(cls, context, source: str | Path | None = None) -> BakeTarget:
         s = settings(context)
         head = head_of(context)
         path = Path(source) if source is not None else scene_path(context)
-        look = tuple(look_overrides(head.fdl).items()) if path.suffix.lower() in pipeline.FDL_SUFFIXES else ()
-        return cls(head.name, path, int(s.start_frame), bool(s.fit_scene), float(head.fdl.influence), look)
+        fdl = path.suffix.lower() in pipeline.FDL_SUFFIXES
+        look = tuple(look_overrides(head.fdl).items()) if fdl else ()
+        speech = speech_timing.choice(context.scene, head) if fdl else None
+        return cls(head.name, path, int(s.start_frame), bool(s.fit_scene), float(head.fdl.influence), look,
+                   speech)
 
     def prepare(self) -> pipeline.Prepared:
         """The engine's half of the bake (any thread)."""
-        return pipeline.prepare(self.source, look=dict(self.look))
+        return pipeline.prepare(self.source, look=dict(self.look), speech=self.speech)
 
 
 def _finish_bake(context, target: BakeTarget, prepared) -> pipeline.Outcome:
@@ -160,7 +164,11 @@ class FDL_OT_bake(FDLOperator, bpy.types.Operator):
     def invoke(self, context, event):
         if bpy.app.background or context.window is None:
             return self.execute(context)
-        self._task = BakeTask(BakeTarget.capture(context)).start()
+        targets = []
+        status = self.guarded(lambda: targets.append(BakeTarget.capture(context)))
+        if not targets:
+            return status
+        self._task = BakeTask(targets[0]).start()
         FDL_OT_bake.running = True
         wm = context.window_manager
         self._timer = wm.event_timer_add(0.1, window=context.window)
@@ -220,6 +228,29 @@ class FDL_OT_clear(FDLOperator, bpy.types.Operator):
         head = head_of(context)
         return self.guarded(lambda: f"cleared the bake from {head.name}"
                             if pipeline.clear(context.scene, head) else None)
+
+
+class FDL_OT_reset_nudges(FDLOperator, bpy.types.Operator):
+    """Forget the words moved by hand on the head and put its word markers back where the aligner put
+    the words (the next bake uses the aligned timing)"""
+
+    bl_idname = "fdl.reset_nudges"
+    bl_label = "Reset Nudges"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def disabled_reason(cls, context):
+        head = head_of(context)
+        if head is None:
+            return "Choose a head first"
+        if not head.fdl.nudges and not speech_timing.moved_words(context.scene, head):
+            return f"No word of {head.name} is nudged: move a word marker first"
+        return None
+
+    def execute(self, context):
+        head = head_of(context)
+        return self.guarded(lambda: f"reset {speech_timing.reset_nudges(context.scene, head)} nudge(s) of "
+                            f"{head.name}; bake again to hear the aligned timing")
 
 
 class FDL_OT_add_tweak_layer(FDLOperator, bpy.types.Operator):
@@ -389,8 +420,8 @@ class FDL_OT_mark_feature_point(FDLOperator, bpy.types.Operator):
 
 # ------------------------------------------------------------------------------------------------
 # Registration
-classes = (FDL_OT_choose_scene, FDL_OT_bake, FDL_OT_clear, FDL_OT_add_tweak_layer, FDL_OT_import_fap,
-           FDL_OT_export_fap, FDL_OT_generate_shape_keys, FDL_OT_mark_feature_point)
+classes = (FDL_OT_choose_scene, FDL_OT_bake, FDL_OT_clear, FDL_OT_reset_nudges, FDL_OT_add_tweak_layer,
+           FDL_OT_import_fap, FDL_OT_export_fap, FDL_OT_generate_shape_keys, FDL_OT_mark_feature_point)
 
 
 register, unregister = bpy.utils.register_classes_factory(classes)

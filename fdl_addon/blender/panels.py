@@ -1,7 +1,7 @@
 """The "FDL" tab of the 3D View sidebar: the head and its own settings (FDL scene, start frame,
-influence, look controls), bake, ``.fap`` files, rig tools and the storyboard editor. Panels only draw; every action
-is an operator (see :mod:`.ops_scene`, :mod:`.ops_storyboard`), which greys itself out with its
-reason when it cannot run.
+influence, look controls, speech strip and word timing), bake, ``.fap`` files, rig tools and the
+storyboard editor. Panels only draw; every action is an operator (see :mod:`.ops_scene`,
+:mod:`.ops_storyboard`), which greys itself out with its reason when it cannot run.
 """
 
 from __future__ import annotations
@@ -43,7 +43,9 @@ class FDL_PT_main(_FDLPanel, bpy.types.Panel):
             box.operator("fdl.generate_shape_keys", icon="SHAPEKEY_DATA")
         if head is not None:
             layout.label(text=f"Settings of {head.name}", icon="OBJECT_DATA")
-        layout.prop(s, "start_frame")
+        row = layout.row()
+        row.enabled = head is None or not head.fdl.speech_strip
+        row.prop(s, "start_frame")
         if head is not None:
             layout.prop(head.fdl, "influence", slider=True)
         layout.prop(s, "fit_scene")
@@ -78,6 +80,30 @@ class FDL_PT_look(_FDLPanel, bpy.types.Panel):
                 continue
             label = head.fdl.bl_rna.properties[attr].name
             row.label(text=f"{label}: {known[attr]:g} (the FDL's)" if attr in known else f"{label}: the FDL's")
+
+
+class FDL_PT_speech(_FDLPanel, bpy.types.Panel):
+    """The active head's speech: a sequencer strip instead of the FDL's, its word markers and nudges."""
+
+    bl_idname = "FDL_PT_speech"
+    bl_label = "Speech Timing"
+    bl_parent_id = "FDL_PT_main"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        head = head_of(context)
+        layout = self.layout
+        if head is None:
+            layout.label(text="Choose a head first", icon="INFO")
+            return
+        own = head.fdl
+        layout.prop(own, "speech_strip", icon="SOUND")
+        layout.label(text="Starts on the strip's frame" if own.speech_strip else "Speaks the FDL's speakSound")
+        layout.prop(own, "phoneme_markers")
+        words = sum(1 for m in own.markers if m.index >= 0)
+        layout.label(text=f"{words} word markers, {len(own.nudges)} nudged: move a marker, then bake"
+                     if words else "Bake with speech to mark its words", icon="MARKER")
+        layout.operator("fdl.reset_nudges", icon="LOOP_BACK")
 
 
 class FDL_PT_fap(_FDLPanel, bpy.types.Panel):
@@ -145,7 +171,7 @@ class FDL_PT_follow(_FDLPanel, bpy.types.Panel):
         row.operator("fdl.follow_faces", text="Follow Video…", icon="FILE_MOVIE").source = "FILE"
 
 
-classes = (FDL_PT_main, FDL_PT_look, FDL_PT_fap, FDL_PT_rig, FDL_PT_storyboards, FDL_PT_follow)
+classes = (FDL_PT_main, FDL_PT_look, FDL_PT_speech, FDL_PT_fap, FDL_PT_rig, FDL_PT_storyboards, FDL_PT_follow)
 
 
 register, unregister = bpy.utils.register_classes_factory(classes)

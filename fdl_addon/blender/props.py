@@ -1,5 +1,6 @@
 """The add-on's settings stored in the .blend: ``Object.fdl`` (each head's own FDL scene, start
-frame, bake influence and look controls) and ``Scene.fdl`` (the chosen head, storyboards).
+frame, bake influence, look controls, speech strip, word markers and nudges) and ``Scene.fdl`` (the
+chosen head, storyboards).
 
 :class:`FDL_HeadSettings` holds one head's settings, so several characters in one scene keep theirs;
 ``Scene.fdl.fdl_path`` and ``Scene.fdl.start_frame`` read and write the active head's
@@ -127,6 +128,34 @@ def active_head(scene):
     return obj if obj is not None and obj.type == "MESH" else None
 
 
+def _sound_strip_names(self, context, edit_text):
+    """The sequencer's sound strips a user may name as a head's speech (not those the add-on placed)."""
+    from .sound import user_sound_strips
+
+    scene = getattr(context, "scene", None)
+    return [s.name for s in user_sound_strips(scene) if edit_text.lower() in s.name.lower()]
+
+
+class FDL_WordMarker(bpy.types.PropertyGroup):
+    """A timeline marker the head's last bake placed: which word (or phoneme) it marks, where the
+    aligner put that word and where the bake did, and the frame the marker was placed on (``name``
+    is the marker's)."""
+
+    index: IntProperty(name="Word", description="The word's index in the transcript (-1: a phoneme)", default=-1)
+    word: StringProperty(name="Spelling")
+    aligned: FloatProperty(name="Aligned Start", description="The word's start as aligned, in seconds")
+    start: FloatProperty(name="Baked Start", description="The word's start as baked (nudged), in seconds")
+    frame: IntProperty(name="Placed On", description="The frame the bake put the marker on")
+
+
+class FDL_Nudge(bpy.types.PropertyGroup):
+    """A word moved by hand: its start, in seconds after (or, negative, before) its aligned start."""
+
+    index: IntProperty(name="Word", default=0)
+    word: StringProperty(name="Spelling")
+    offset: FloatProperty(name="Nudge", unit="TIME_ABSOLUTE")
+
+
 def _update_influence(self, context):
     from . import bake
 
@@ -146,6 +175,16 @@ class FDL_HeadSettings(bpy.types.PropertyGroup):
     influence: FloatProperty(name="Influence", description="How strongly the bake plays beneath the "
                              "animator's own animation", default=1.0, min=0.0, max=1.0, update=_update_influence)
     configured: BoolProperty(name="Own Settings", default=False, options={"HIDDEN"})
+    speech_strip: StringProperty(name="Speech Strip", search=_sound_strip_names,
+                                 description="A sound strip of the sequencer to speak instead of the FDL's "
+                                             "speakSound: its recording is aligned (with the FDL's transcript, "
+                                             "or recognised) and the animation starts on its frame")
+    phoneme_markers: BoolProperty(name="Phoneme Markers", default=False,
+                                  description="Mark the phonemes in the timeline too, beside the words")
+    markers: CollectionProperty(type=FDL_WordMarker, options={"HIDDEN"})
+    marker_start: IntProperty(options={"HIDDEN"}, description="The start frame of the bake that placed the markers")
+    marker_fps: FloatProperty(options={"HIDDEN"}, description="The frame rate of the bake that placed the markers")
+    nudges: CollectionProperty(type=FDL_Nudge, options={"HIDDEN"})
 
 
 _LOOK_HELP = {
@@ -311,7 +350,7 @@ def items_to_storyboard(settings) -> tuple[list[ExpressionEntry], list[EyeEntry]
 
 # ------------------------------------------------------------------------------------------------
 # Registration
-classes = (FDL_ExpressionItem, FDL_EyeItem, FDL_HeadSettings, FDL_SceneSettings)
+classes = (FDL_ExpressionItem, FDL_EyeItem, FDL_WordMarker, FDL_Nudge, FDL_HeadSettings, FDL_SceneSettings)
 
 
 def register() -> None:

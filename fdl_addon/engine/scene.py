@@ -85,12 +85,13 @@ def scene_modules(scene: Scene) -> dict[str, FapModule]:
 
 
 def render_scene(scene: Scene, fps: float | None = None, seed: int | None = None,
-                 look: Look | None = None) -> FapStream:
-    """The synchronised FAP stream of a loaded scene; ``look`` replaces the scene's look controls."""
+                 look: Look | None = None, modules: dict[str, FapModule] | None = None) -> FapStream:
+    """The synchronised FAP stream of a loaded scene; ``look`` replaces the scene's look controls,
+    ``modules`` the scene's own :func:`scene_modules` (a caller's, adjusted)."""
     seed = scene.seed if seed is None else int(seed)
     look = scene.look if look is None else look
     rate = scene.fps
-    active = scene_modules(scene)
+    active = scene_modules(scene) if modules is None else modules
     n_frames = max([m.n_frames(rate) for m in active.values()] or [0])
     check_length(n_frames, rate, "the scene", scene.path, FDLScriptError)
     if fps is not None:

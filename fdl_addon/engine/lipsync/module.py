@@ -53,20 +53,25 @@ class LipSyncModule:
         self.nudges = dict(nudges or {})
         self.blending = blending
         self.table = viseme_table() if table is None else table
-        self._alignment: Alignment | None = None
+        self._aligned: Alignment | None = None
 
     @property
-    def alignment(self) -> Alignment:
-        """The phoneme timeline (aligned or read on first use, then cached), nudges applied."""
-        if self._alignment is None:
+    def aligned(self) -> Alignment:
+        """The phoneme timeline as aligned or read (on first use, then cached), before nudges."""
+        if self._aligned is None:
             if self.timing is not None:
                 found = read_timing(self.timing, self.timing_fps)
                 if self.sound is not None:
                     found = found.padded(read_audio(self.sound).duration)
             else:
                 found = align_files(self.sound, self.text)
-            self._alignment = found.nudged(self.nudges) if self.nudges else found
-        return self._alignment
+            self._aligned = found
+        return self._aligned
+
+    @property
+    def alignment(self) -> Alignment:
+        """The phoneme timeline, nudges applied."""
+        return self.aligned.nudged(self.nudges) if self.nudges else self.aligned
 
     @property
     def segments(self) -> list[Segment]:
