@@ -7,7 +7,8 @@ head's name keeps two heads' markers apart), and records each marker on the head
 bake (:func:`choice`) turns every word marker that is no longer on its frame into a nudge: the
 word's start in seconds relative to its aligned start, stored on the head (``Object.fdl.nudges``),
 so it holds for every later bake until :func:`reset_nudges`. Phoneme markers (``p7:HH (Head)``)
-only show the timing. Clearing the bake removes that head's markers and nothing else.
+only show the timing. Clearing the bake removes that head's markers and nothing else. Where the
+add-on's settings are not registered (the ``python -m fdl_addon`` command line) no marker is placed.
 """
 
 from __future__ import annotations
@@ -62,6 +63,8 @@ def phoneme_marker_name(index: int, phoneme: str, head: str) -> str:
 
 def remove_markers(scene, head) -> int:
     """Remove the markers the head's last bake placed; returns how many went."""
+    if not hasattr(head, "fdl"):
+        return 0
     names = {m.name for m in head.fdl.markers}
     gone = [m for m in scene.timeline_markers if m.name in names]
     for marker in gone:
@@ -79,6 +82,8 @@ def _record(settings, name: str, index: int, word: str, aligned: float, start: f
 def place_markers(scene, head, timing: SpeechTiming, start_frame: int, fps: float) -> int:
     """Replace the head's markers with those of ``timing`` (a bake starting on ``start_frame`` at
     ``fps``); returns how many were placed."""
+    if not hasattr(head, "fdl"):
+        return 0
     remove_markers(scene, head)
     settings = head.fdl
     settings.marker_start, settings.marker_fps = int(start_frame), float(fps)

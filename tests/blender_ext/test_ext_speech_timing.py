@@ -20,7 +20,7 @@ FPS = 24            # the shot's frame rate
 HELPERS = """
 import bpy
 import fdl_addon
-from fdl_addon.blender import action_api, sound
+from fdl_addon.blender import action_api, props, sound
 
 def markers(head):
     '''{name: frame} of the head's markers in the scene.'''
@@ -70,6 +70,7 @@ out["round_start"] = action_api.bake_strip(round_head.data.shape_keys).frame_sta
 out["round_speech"] = len(sound.speech_strips(scene, "RoundHead"))
 out["long_speech"] = [action_api.strip_span(x)[0] for x in sound.speech_strips(scene, "LongHead")]
 out["user_strips"] = user_strips()
+out["offered"] = props._sound_strip_names(None, bpy.context, "")      # the panel's search: the user's strips
 out["round_markers"], out["long_markers"] = markers(round_head), markers(long_head)
 before = mouth(round_head, 40, 130)
 
@@ -107,6 +108,7 @@ report(**out)
     assert r["round_start"] == 40 and r["round_speech"] == 0            # keys on the strip's frame, no strip added
     assert r["long_speech"] == [120]
     assert r["user_strips"] == r["user_strips_after_clear"] == [["dialogue", 3, 40]]
+    assert r["offered"] == ["dialogue"]                                  # not the long head's placed strip
     round_words = {f"w{i}:{w} (RoundHead)": 40 + (LEAD + s) * FPS for i, w, s, _e in words}
     long_words = {f"w{i}:{w} (LongHead)": 120 + s * FPS for i, w, s, _e in words}
     for placed, expected in ((r["round_markers"], round_words), (r["long_markers"], long_words)):
