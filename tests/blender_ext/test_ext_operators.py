@@ -244,6 +244,14 @@ report(threads=threads, first=states[0], last=states[-1], summary=outcome.summar
 
 
 def test_cancelling_a_bake_stops_its_worker_and_changes_nothing(run_bpy, rig_blend, scenes):
+    import numpy as np
+    import soundfile
+
+    # a long line (the sample's said twelve times), which the engine takes seconds to align
+    samples, rate = soundfile.read(scenes / "speech.wav", dtype="float32")
+    soundfile.write(scenes / "long.wav", np.tile(samples, 12), rate)
+    (scenes / "long.txt").write_text(" ".join([(scenes / "speech.txt").read_text().strip()] * 12))
+    (scenes / "long.fdl").write_text('FDL = { speakSound = "long.wav", speakText = "long.txt", output = "long" }\n')
     r = run_bpy(PRELUDE + f"""
 import time
 from fdl_addon.blender import bake, ops_scene
@@ -251,7 +259,7 @@ bpy.ops.wm.open_mainfile(filepath={str(rig_blend)!r}, load_ui=False)
 fdl_addon.register()
 s = bpy.context.scene.fdl
 s.head = next(o for o in bpy.data.objects if rigmap.has_map(o))
-s.fdl_path = {str(scenes / "sample.fdl")!r}          # speech: the engine aligns it for seconds
+s.fdl_path = {str(scenes / "long.fdl")!r}
 task = ops_scene.BakeTask(ops_scene.BakeTarget.capture(bpy.context)).start()
 time.sleep(0.3)
 running_before = task.running
