@@ -152,7 +152,7 @@ def test_sample_clip_mouth_follows_the_speech(fps):
     assert np.all(track.weight[speaking, 2] == 1.0)
     assert track.weight[0, 2] < 0.5 and track.weight[-1, 2] < 0.5   # silence around the speech
     assert np.all(track.weight[:, 18:30] == 0)                       # mouth FAPs only
-    assert module.alignment is module.aligned is module._aligned          # aligned once, cached
+    assert module._alignment is module.alignment                     # aligned once, cached
     again = module.render(n, fps, 1)
     assert np.array_equal(again.values, values)
 

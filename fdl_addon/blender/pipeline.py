@@ -54,24 +54,23 @@ class Outcome:
 
 def _render_speaking(scene, choice: SpeechChoice, fps, seed, look) -> tuple[FapStream, SpeechTiming | None]:
     """Render a loaded FDL scene speaking ``choice``'s strip (if any) with its nudges."""
-    from ..engine import seeds
     from ..engine.fdl import Speech
     from ..engine.lipsync import LipSyncModule
-    from ..engine.scene import render_scene, scene_modules
+    from ..engine.scene import mouth_module, render_scene
 
     if choice.strip is not None:
         scene.speech = Speech(choice.strip.path, scene.speech.text if scene.speech is not None else None)
-    modules = scene_modules(scene)
-    mouth = modules.get(seeds.MOUTH)
+    mouth = mouth_module(scene)
     if not isinstance(mouth, LipSyncModule):
-        return render_scene(scene, fps=fps, seed=seed, look=look, modules=modules), None
-    aligned = mouth.aligned.words()
-    mouth.nudges = speech_timing.nudged_starts(aligned, choice.nudges)
-    stream = render_scene(scene, fps=fps, seed=seed, look=look, modules=modules)
-    moved = mouth.alignment
-    starts = {i: s for i, _w, s, _e in moved.words()}
-    words = tuple(WordTiming(i, w, s, starts[i]) for i, w, s, _e in aligned)
-    return stream, SpeechTiming(words, moved.phones)
+        return render_scene(scene, fps=fps, seed=seed, look=look, mouth=mouth), None
+    aligned = mouth.alignment                       # (the scene's own module has no nudges)
+    nudged = LipSyncModule(mouth.sound, mouth.text, blending=mouth.blending, table=mouth.table, timing=mouth.timing,
+                           timing_fps=mouth.timing_fps, alignment=aligned,
+                           nudges=speech_timing.nudged_starts(aligned.words(), choice.nudges))
+    stream = render_scene(scene, fps=fps, seed=seed, look=look, mouth=nudged)
+    starts = {i: s for i, _w, s, _e in nudged.alignment.words()}
+    words = tuple(WordTiming(i, w, s, starts[i]) for i, w, s, _e in aligned.words())
+    return stream, SpeechTiming(words, nudged.alignment.phones)
 
 
 def prepare(source: str | os.PathLike, fps: float | None = None, seed: int | None = None,

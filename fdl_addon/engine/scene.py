@@ -74,24 +74,25 @@ def _mouth_segments(mouth, fps: float):
     return lambda: entry_segments(mouth.entries, fps)
 
 
-def scene_modules(scene: Scene) -> dict[str, FapModule]:
-    """The scene's modules by name (the names synchronisation and :mod:`.seeds` know them by)."""
+def scene_modules(scene: Scene, mouth: FapModule | None = None) -> dict[str, FapModule]:
+    """The scene's modules by name (the names synchronisation and :mod:`.seeds` know them by);
+    ``mouth``: the scene's mouth module, made already."""
     expression = ExpressionModule(scene.expressions, expression_database(scene.databases, scene.tables)) \
         if scene.expressions else None
-    mouth = mouth_module(scene)
+    mouth = mouth or mouth_module(scene)
     modules = {seeds.EXPRESSION: expression, seeds.MOUTH: mouth, seeds.EYES: eye_module(scene),
                seeds.HEAD: head_module(scene, mouth)}
     return {k: m for k, m in modules.items() if m is not None}
 
 
 def render_scene(scene: Scene, fps: float | None = None, seed: int | None = None,
-                 look: Look | None = None, modules: dict[str, FapModule] | None = None) -> FapStream:
+                 look: Look | None = None, mouth: FapModule | None = None) -> FapStream:
     """The synchronised FAP stream of a loaded scene; ``look`` replaces the scene's look controls,
-    ``modules`` the scene's own :func:`scene_modules` (a caller's, adjusted)."""
+    ``mouth`` is the scene's mouth module when it is made already (the batch aligns first)."""
     seed = scene.seed if seed is None else int(seed)
     look = scene.look if look is None else look
     rate = scene.fps
-    active = scene_modules(scene) if modules is None else modules
+    active = scene_modules(scene, mouth)
     n_frames = max([m.n_frames(rate) for m in active.values()] or [0])
     check_length(n_frames, rate, "the scene", scene.path, FDLScriptError)
     if fps is not None:

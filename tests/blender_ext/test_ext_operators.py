@@ -4,6 +4,8 @@ editing with save and rebake, and registration that leaves nothing behind."""
 
 from __future__ import annotations
 
+import wave
+
 PRELUDE = """
 import bpy
 import fdl_addon
@@ -243,15 +245,21 @@ report(threads=threads, first=states[0], last=states[-1], summary=outcome.summar
     assert r["round"][0] == 7 and r["long"] is False        # the captured head and start frame
 
 
-def test_cancelling_a_bake_stops_its_worker_and_changes_nothing(run_bpy, rig_blend, scenes):
-    import numpy as np
-    import soundfile
+def _long_speech_scene(scenes, repeats: int = 20):
+    """A scene whose speech is the sample recording said ``repeats`` times: seconds of alignment."""
+    with wave.open(str(scenes / "speech.wav"), "rb") as src:
+        params, frames = src.getparams(), src.readframes(src.getnframes())
+    with wave.open(str(scenes / "long.wav"), "wb") as out:
+        out.setparams(params)
+        out.writeframes(frames * repeats)
+    text = (scenes / "speech.txt").read_text(encoding="utf-8").strip()
+    (scenes / "long.txt").write_text(" ".join([text] * repeats) + "\n", encoding="utf-8")
+    (scenes / "long.fdl").write_text('FDL = {speakSound = "long.wav", speakText = "long.txt"}\n')
+    return scenes / "long.fdl"
 
-    # a long line (the sample's said twelve times), which the engine takes seconds to align
-    samples, rate = soundfile.read(scenes / "speech.wav", dtype="float32")
-    soundfile.write(scenes / "long.wav", np.tile(samples, 12), rate)
-    (scenes / "long.txt").write_text(" ".join([(scenes / "speech.txt").read_text().strip()] * 12))
-    (scenes / "long.fdl").write_text('FDL = { speakSound = "long.wav", speakText = "long.txt", output = "long" }\n')
+
+def test_cancelling_a_bake_stops_its_worker_and_changes_nothing(run_bpy, rig_blend, scenes):
+    long_scene = _long_speech_scene(scenes)
     r = run_bpy(PRELUDE + f"""
 import time
 from fdl_addon.blender import bake, ops_scene
@@ -259,7 +267,7 @@ bpy.ops.wm.open_mainfile(filepath={str(rig_blend)!r}, load_ui=False)
 fdl_addon.register()
 s = bpy.context.scene.fdl
 s.head = next(o for o in bpy.data.objects if rigmap.has_map(o))
-s.fdl_path = {str(scenes / "long.fdl")!r}
+s.fdl_path = {str(long_scene)!r}          # long speech: the engine aligns it for seconds
 task = ops_scene.BakeTask(ops_scene.BakeTarget.capture(bpy.context)).start()
 time.sleep(0.3)
 running_before = task.running

@@ -36,12 +36,13 @@ BLENDINGS = ("coarticulation", "linear")
 
 class LipSyncModule:
     """Mouth FAPs for speech: ``LipSyncModule(sound, text, blending="coarticulation")`` (see the
-    module doc for ``text=None``, ``timing`` and ``nudges``)."""
+    module doc for ``text=None``, ``timing`` and ``nudges``); an ``alignment`` of the recording made
+    beforehand is used instead of aligning again."""
 
     def __init__(self, sound: str | os.PathLike | None, text: str | os.PathLike | None = None,
                  blending: str = "coarticulation", table: np.ndarray | None = None,
                  timing: str | os.PathLike | None = None, timing_fps: float = 24.0,
-                 nudges: dict[int, float] | None = None):
+                 nudges: dict[int, float] | None = None, alignment: Alignment | None = None):
         if blending not in BLENDINGS:
             raise FDLInputError(f"unknown blending {blending!r} (use {' or '.join(map(repr, BLENDINGS))})")
         if sound is None and timing is None:
@@ -53,25 +54,23 @@ class LipSyncModule:
         self.nudges = dict(nudges or {})
         self.blending = blending
         self.table = viseme_table() if table is None else table
-        self._aligned: Alignment | None = None
+        self._given = alignment
+        self._alignment = None
 
     @property
-    def aligned(self) -> Alignment:
-        """The phoneme timeline as aligned or read (on first use, then cached), before nudges."""
-        if self._aligned is None:
-            if self.timing is not None:
+    def alignment(self) -> Alignment:
+        """The phoneme timeline (aligned or read on first use, then cached), nudges applied."""
+        if self._alignment is None:
+            if self._given is not None:
+                found = self._given
+            elif self.timing is not None:
                 found = read_timing(self.timing, self.timing_fps)
                 if self.sound is not None:
                     found = found.padded(read_audio(self.sound).duration)
             else:
                 found = align_files(self.sound, self.text)
-            self._aligned = found
-        return self._aligned
-
-    @property
-    def alignment(self) -> Alignment:
-        """The phoneme timeline, nudges applied."""
-        return self.aligned.nudged(self.nudges) if self.nudges else self.aligned
+            self._alignment = found.nudged(self.nudges) if self.nudges else found
+        return self._alignment
 
     @property
     def segments(self) -> list[Segment]:
