@@ -28,9 +28,11 @@ from ..engine.errors import FDLInputError
 from . import action_api, bake, pipeline, rigmap, speech_timing
 from .opsutil import (
     FDLOperator,
+    baked_head_reason,
     head_of,
     mapped_head_reason,
     marked_vertices_reason,
+    object_mode_head_reason,
     scene_file_reason,
     scene_path,
     settings,
@@ -227,10 +229,7 @@ class FDL_OT_clear(FDLOperator, bpy.types.Operator):
 
     @classmethod
     def disabled_reason(cls, context):
-        reason = mapped_head_reason(context)
-        if reason is None and bake.baked_action(head_of(context)) is None:
-            reason = f"{head_of(context).name} has no baked FDL animation to clear"
-        return reason
+        return baked_head_reason(context, "has no baked FDL animation to clear")
 
     def execute(self, context):
         head = head_of(context)
@@ -270,10 +269,7 @@ class FDL_OT_add_tweak_layer(FDLOperator, bpy.types.Operator):
 
     @classmethod
     def disabled_reason(cls, context):
-        reason = mapped_head_reason(context)
-        if reason is None and bake.baked_action(head_of(context)) is None:
-            reason = f"{head_of(context).name} has no bake to tweak yet"
-        return reason
+        return baked_head_reason(context, "has no bake to tweak yet")
 
     def execute(self, context):
         def work():
@@ -362,11 +358,10 @@ class FDL_OT_generate_shape_keys(FDLOperator, bpy.types.Operator):
 
     @classmethod
     def disabled_reason(cls, context):
+        reason = object_mode_head_reason(context)
+        if reason:
+            return reason
         head = head_of(context)
-        if head is None:
-            return "Choose a head mesh (or make one active)"
-        if context.mode != "OBJECT":
-            return "Switch to Object Mode first"
         needed = {p for pair in rigmap.FAPU_POINTS.values() for p in pair}
         prefix = rigmap.FP_PREFIX
         marked = {g.name[len(prefix):] for g in head.vertex_groups if g.name.startswith(prefix)}

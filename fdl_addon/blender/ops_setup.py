@@ -15,18 +15,9 @@ import bpy
 
 from ..retarget import conventions, propose
 from . import calibrate, headsetup, rigmap, shapekeys
-from .opsutil import FDLOperator, head_of, marked_vertices_reason, settings
+from .opsutil import FDLOperator, head_of, head_reason, marked_vertices_reason, object_mode_head_reason, settings
 
 REPORT_SUFFIX = ".fapreport.txt"
-
-
-def _object_mode_head(context) -> str | None:
-    head = head_of(context)
-    if head is None:
-        return "Choose a head mesh (or make one active)"
-    if context.mode != "OBJECT":
-        return "Switch to Object Mode first"
-    return None
 
 
 def write_report(head, text: str):
@@ -48,7 +39,7 @@ class FDL_OT_setup_head(FDLOperator, bpy.types.Operator):
 
     @classmethod
     def disabled_reason(cls, context):
-        return _object_mode_head(context)
+        return object_mode_head_reason(context)
 
     def execute(self, context):
         head = head_of(context)
@@ -75,7 +66,7 @@ class FDL_OT_propose_points(FDLOperator, bpy.types.Operator):
 
     @classmethod
     def disabled_reason(cls, context):
-        return _object_mode_head(context)
+        return object_mode_head_reason(context)
 
     def execute(self, context):
         head = head_of(context)
@@ -142,9 +133,9 @@ class FDL_OT_apply_map_text(FDLOperator, bpy.types.Operator):
     def disabled_reason(cls, context):
         head = head_of(context)
         if head is None:
-            return "Choose a head mesh (or make one active)"
-        if bpy.data.texts.get(head.name + ".fapmap.json") is None:
-            return f"There is no text block {head.name}.fapmap.json to apply: set the head up first"
+            return head_reason(context)
+        if bpy.data.texts.get(rigmap.text_name(head)) is None:
+            return f"There is no text block {rigmap.text_name(head)} to apply: set the head up first"
         return None
 
     def execute(self, context):
@@ -152,7 +143,7 @@ class FDL_OT_apply_map_text(FDLOperator, bpy.types.Operator):
 
         def work():
             old = head.get(rigmap.MAP_PROP)
-            fmap = rigmap.read_text(head, bpy.data.texts[head.name + ".fapmap.json"])
+            fmap = rigmap.read_text(head, bpy.data.texts[rigmap.text_name(head)])
             try:
                 plan = calibrate.calibrate(head, bpy.data.objects.get(fmap.armature), fmap)
             except Exception:

@@ -14,7 +14,7 @@ from pathlib import Path
 import bpy
 
 from ..engine.errors import FDLInputError
-from . import rigmap
+from . import bake, rigmap
 from .props import active_head
 
 
@@ -25,6 +25,26 @@ def settings(context):
 def head_of(context):
     """The head to work on: the panel's chosen head, else the active object when it is a mesh."""
     return active_head(context.scene) if context.scene is not None else None
+
+
+def head_reason(context) -> str | None:
+    """Why there is no head mesh to work on (None when there is one)."""
+    return "Choose a head mesh (or make one active)" if head_of(context) is None else None
+
+
+def object_mode_head_reason(context) -> str | None:
+    """Why a head cannot be set up now: no head, or not in Object Mode (None when it can)."""
+    if head_of(context) is None:
+        return head_reason(context)
+    return "Switch to Object Mode first" if context.mode != "OBJECT" else None
+
+
+def baked_head_reason(context, missing: str) -> str | None:
+    """Why there is no baked head to work on; ``missing`` ends the reason when the head has no bake."""
+    reason = mapped_head_reason(context)
+    if reason is None and bake.baked_action(head_of(context)) is None:
+        reason = f"{head_of(context).name} {missing}"
+    return reason
 
 
 def mapped_head_reason(context) -> str | None:
