@@ -16,7 +16,8 @@ import bpy  # noqa: F401  (fails early and clearly outside Blender)
 #: operators that use them, operators before the panels that draw them, a parent panel before its
 #: sub-panels).
 MODULES: list[str] = ["props", "head_items", "ops_scene", "ops_setup", "ops_heads", "ops_storyboard",
-                      "ops_pursuit", "panels", "storyboard_ui", "fapmap_list", "cli_command"]
+                      "ops_pursuit", "fp_overlay", "panels", "fp_picture", "storyboard_ui", "fapmap_list",
+                      "cli_command"]
 
 _loaded: list = []
 

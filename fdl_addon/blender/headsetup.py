@@ -8,7 +8,9 @@ as it was.
 lists the points it placed, those it could not (with the reason) and the head's plan report (which
 FAPs its keys express, and how well). When the points the FAPU need cannot all be placed, none are
 marked and the keys play from the convention's documented table. Mirrored marking
-(:func:`mark_mirrored`) marks the other side's point at the mirror image of the selection.
+(:func:`mark_mirrored`) marks the other side's point at the mirror image of the selection. Points
+marked from proposals stay *proposed* (:func:`proposed`, shown apart by the overlay) until the user
+accepts them (:func:`accept`).
 """
 
 from __future__ import annotations
@@ -23,11 +25,17 @@ from . import calibrate, rigmap, shapekeys
 from .rigmap import RigError
 
 #: Feature points whose mirror image is the other side's (left -> right; the table is symmetric).
-MIRROR = {"2.4": "2.5", "2.6": "2.7", "2.8": "2.9", "3.1": "3.2", "3.3": "3.4", "3.5": "3.6", "3.7": "3.8",
-          "3.9": "3.10", "3.11": "3.12", "3.13": "3.14", "4.1": "4.2", "4.3": "4.4", "4.5": "4.6", "5.1": "5.2",
-          "5.3": "5.4", "8.3": "8.4", "8.5": "8.6", "8.7": "8.8", "9.1": "9.2", "9.4": "9.5", "9.6": "9.7",
-          "9.12": "9.13", "10.1": "10.2", "10.3": "10.4", "10.5": "10.6", "10.7": "10.8", "10.9": "10.10"}
+#: The eye corners pair outer with outer (3.7 with 3.12) and inner with inner (3.11 with 3.8), and
+#: the right-side points of a few pairs have the lower index (9.4/9.5, 9.6/9.7, 8.9/8.10, 11.2/11.3).
+MIRROR = {"2.4": "2.5", "2.6": "2.7", "2.8": "2.9", "2.11": "2.12", "2.13": "2.14", "3.1": "3.2", "3.3": "3.4",
+          "3.5": "3.6", "3.7": "3.12", "3.9": "3.10", "3.11": "3.8", "3.13": "3.14", "4.1": "4.2", "4.3": "4.4",
+          "4.5": "4.6", "5.1": "5.2", "5.3": "5.4", "6.3": "6.4", "8.3": "8.4", "8.5": "8.6", "8.7": "8.8",
+          "8.10": "8.9", "9.1": "9.2", "9.5": "9.4", "9.7": "9.6", "9.13": "9.14", "10.1": "10.2", "10.3": "10.4",
+          "10.5": "10.6", "10.7": "10.8", "10.9": "10.10", "11.3": "11.2"}
 MIRROR.update({v: k for k, v in list(MIRROR.items())})
+#: Custom property of a head naming (space-separated) the feature points Propose Points marked and
+#: the user has not accepted yet; marking such a point by hand, or setting the head up, accepts it.
+PROPOSED_PROP = "fdl_proposed_points"
 
 
 @dataclass
@@ -65,6 +73,25 @@ def proposed_points(obj) -> tuple[dict, dict[str, str]]:
     motion = key_motion(obj, names.values())
     co = rigmap.local_to_face(rigmap.basis_coords(obj))
     return propose.from_keys(co, {canon: motion[n] for canon, n in names.items()})
+
+
+def proposed(obj) -> set[str]:
+    """The feature points proposed on ``obj`` and not accepted yet."""
+    return set(str(obj.get(PROPOSED_PROP, "")).split())
+
+
+def propose_marked(obj, names) -> None:
+    """Note ``names`` (just marked from proposals) as proposed, to be accepted."""
+    obj[PROPOSED_PROP] = " ".join(sorted(proposed(obj) | set(names)))
+
+
+def accept(obj, names=None) -> None:
+    """Accept the proposed ``names`` (all of them when None)."""
+    left = set() if names is None else proposed(obj) - set(names)
+    if left:
+        obj[PROPOSED_PROP] = " ".join(sorted(left))
+    else:
+        obj.pop(PROPOSED_PROP, None)
 
 
 def mark(obj, name: str, indices, weights=None) -> None:

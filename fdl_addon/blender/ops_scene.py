@@ -25,7 +25,7 @@ from bpy.props import BoolProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..engine.errors import FDLInputError
-from . import action_api, bake, pipeline, rigmap, speech_timing
+from . import action_api, bake, headsetup, pipeline, rigmap, speech_timing
 from .opsutil import (
     FDLOperator,
     baked_head_reason,
@@ -412,6 +412,7 @@ class FDL_OT_mark_feature_point(FDLOperator, bpy.types.Operator):
                     del v[layer][group.index]
             bmesh.update_edit_mesh(obj.data)
             obj.vertex_groups.active_index = group.index
+            headsetup.accept(obj, [settings(context).feature_point])
             return f"{name} marked by {count} vertex(es)"
         return self.guarded(work)
 

@@ -1,6 +1,6 @@
 """Head Setup operators: set a head up in one click (from its ARKit/viseme/VRM keys, or from its mesh
-with proposed feature points), propose the points alone for the user to look at and move, and mark a
-point with its mirror image on the other side. The work is in :mod:`.headsetup`; this module only
+with proposed feature points), propose the points alone for the user to look at, move and accept, and
+mark a point with its mirror image on the other side. The work is in :mod:`.headsetup`; this module only
 turns it into operators and one panel section (:func:`draw`).
 
 The plan's report (which FAPs the head's keys express, and how well) is written to the text block
@@ -51,6 +51,7 @@ class FDL_OT_setup_head(FDLOperator, bpy.types.Operator):
                 lines.append(generated.summary(head.name))
             if report.plan is not None:
                 lines.append(report.plan.report())
+            headsetup.accept(head)
             write_report(head, "\n".join(lines))
             return f"{head.name}: " + "; ".join(lines[:2]) + f" (details in {head.name}{REPORT_SUFFIX})"
         return self.guarded(work)
@@ -82,6 +83,7 @@ class FDL_OT_propose_points(FDLOperator, bpy.types.Operator):
             placed = [n for n in points if rigmap.FP_PREFIX + n not in marked]
             for name in placed:
                 headsetup.mark(head, name, *points[name])
+            headsetup.propose_marked(head, placed)
             problems = propose.check(rigmap.feature_points(head))
             text = f"proposed {len(placed)} feature point(s)"
             if missing:
@@ -113,10 +115,35 @@ class FDL_OT_mark_mirrored(FDLOperator, bpy.types.Operator):
             bpy.ops.object.mode_set(mode="OBJECT")
             try:
                 other = headsetup.mark_mirrored(obj, name, selected)
+                headsetup.accept(obj, [name, other])
             finally:
                 bpy.ops.object.mode_set(mode="EDIT")
             mirrored = f" and {rigmap.FP_PREFIX}{other} at its mirror image" if other else " (on the midline)"
             return f"{rigmap.FP_PREFIX}{name} marked by {len(selected)} vertex(es){mirrored}"
+        return self.guarded(work)
+
+
+class FDL_OT_accept_proposals(FDLOperator, bpy.types.Operator):
+    """Accept every proposed feature point as it is marked now"""
+
+    bl_idname = "fdl.accept_proposals"
+    bl_label = "Accept Proposals"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def disabled_reason(cls, context):
+        head = head_of(context)
+        if head is None:
+            return head_reason(context)
+        return None if headsetup.proposed(head) else f"{head.name} has no proposed points to accept"
+
+    def execute(self, context):
+        head = head_of(context)
+
+        def work():
+            count = len(headsetup.proposed(head))
+            headsetup.accept(head)
+            return f"{head.name}: accepted {count} proposed feature point(s)"
         return self.guarded(work)
 
 
@@ -163,7 +190,9 @@ def draw(layout, context) -> None:
     row = layout.row(align=True)
     row.operator(FDL_OT_propose_points.bl_idname, icon="VIEWZOOM")
     row.operator(FDL_OT_setup_head.bl_idname, icon="CHECKMARK")
-    layout.operator(FDL_OT_mark_mirrored.bl_idname, icon="MOD_MIRROR")
+    row = layout.row(align=True)
+    row.operator(FDL_OT_mark_mirrored.bl_idname, icon="MOD_MIRROR")
+    row.operator(FDL_OT_accept_proposals.bl_idname, icon="CHECKBOX_HLT")
     head = head_of(context)
     if head is not None and rigmap.has_map(head):
         try:
@@ -175,6 +204,7 @@ def draw(layout, context) -> None:
         layout.operator(FDL_OT_apply_map_text.bl_idname, icon="TEXT")
 
 
-classes = (FDL_OT_setup_head, FDL_OT_propose_points, FDL_OT_mark_mirrored, FDL_OT_apply_map_text)
+classes = (FDL_OT_setup_head, FDL_OT_propose_points, FDL_OT_mark_mirrored, FDL_OT_accept_proposals,
+           FDL_OT_apply_map_text)
 
 register, unregister = bpy.utils.register_classes_factory(classes)

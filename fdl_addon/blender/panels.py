@@ -9,7 +9,7 @@ from __future__ import annotations
 import bpy
 
 from ..engine.look import LOOK_FIELDS
-from . import ops_setup, rigmap, storyboard_ui
+from . import fp_overlay, ops_setup, rigmap, storyboard_ui
 from .opsutil import head_of
 from .props import fdl_look
 
@@ -130,6 +130,7 @@ class FDL_PT_rig(_FDLPanel, bpy.types.Panel):
         row = layout.row(align=True)
         row.prop(s, "feature_point", text="")
         row.operator("fdl.mark_feature_point", icon="VERTEXSEL", text="Mark")
+        fp_overlay.draw(layout, context)
         layout.operator("fdl.generate_shape_keys", icon="SHAPEKEY_DATA")
         ops_setup.draw(layout, context)
 

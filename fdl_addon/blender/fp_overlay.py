@@ -1,0 +1,151 @@
+"""Head Setup's viewport overlay of the feature points: on the active head, every marked point with
+its MPEG-4 id and short name (proposed points not accepted yet in another colour), the point chosen
+in the panel highlighted, and where that point goes, in words, in the view's corner.
+
+The toggle is ``WindowManager.fdl_feature_point_overlay`` (a button in the Head Setup panel): on,
+it adds one ``SpaceView3D`` draw handler; off, and on unregister, it removes it. What to draw
+comes from :func:`.fp_points.overlay`; the callback only projects, uploads and draws. The points'
+positions on the mesh are read again only after the mesh changes (a depsgraph update with
+geometry, or another set of vertex groups), not on every redraw. The handler outlives file loads;
+it draws whatever head the loaded file has, and nothing when there is none.
+"""
+
+from __future__ import annotations
+
+import textwrap
+
+import blf
+import bpy
+import gpu
+from bpy.app.handlers import persistent
+from bpy.props import BoolProperty
+from bpy_extras.view3d_utils import location_3d_to_region_2d
+from gpu_extras.batch import batch_for_shader
+
+from . import fp_points, headsetup
+from .opsutil import head_of
+
+PROPERTY = "fdl_feature_point_overlay"
+LABEL_SIZE, HINT_SIZE = 11, 13
+HINT_WIDTH = 90                                 # characters per line of the hint
+
+_handle = None
+_revision = 0                                   # bumped whenever some mesh's geometry changes
+_cache: dict = {}                               # key -> the head's marked positions (object space)
+
+
+def enabled() -> bool:
+    return _handle is not None
+
+
+def enable(on: bool) -> None:
+    """Add (``on``) or remove the draw handler; doing either twice is harmless."""
+    global _handle
+    if on and _handle is None:
+        _handle = bpy.types.SpaceView3D.draw_handler_add(_draw, (), "WINDOW", "POST_PIXEL")
+    elif not on and _handle is not None:
+        bpy.types.SpaceView3D.draw_handler_remove(_handle, "WINDOW")
+        _handle = None
+        _cache.clear()
+
+
+def head_overlay(context) -> fp_points.Overlay | None:
+    """The overlay of the context's head (None without a head mesh in the scene)."""
+    if context.scene is None or not hasattr(context.scene, "fdl"):
+        return None
+    head = head_of(context)
+    if head is None or head.type != "MESH":
+        return None
+    key = (head.as_pointer(), head.data.as_pointer(), head.mode, _revision,
+           tuple(vg.name for vg in head.vertex_groups))
+    positions = _cache.get(key)
+    if positions is None:
+        _cache.clear()
+        positions = _cache[key] = fp_points.marked_positions(head)
+    return fp_points.overlay(positions, head.matrix_world, headsetup.proposed(head), context.scene.fdl.feature_point)
+
+
+def _draw() -> None:
+    context = bpy.context
+    try:
+        shown = head_of(context) if context.scene is not None and hasattr(context.scene, "fdl") else None
+        if shown is None or not shown.visible_get():
+            return
+        result = head_overlay(context)
+    except ReferenceError:                      # the head went away between two redraws
+        _cache.clear()
+        return
+    region, view = context.region, context.region_data
+    if result is None or region is None or view is None:
+        return
+    placed = [(p, location_3d_to_region_2d(region, view, p.position)) for p in result.points]
+    placed = [(p, at) for p, at in placed if at is not None]
+    shader = gpu.shader.from_builtin("POINT_FLAT_COLOR")
+    gpu.state.blend_set("ALPHA")
+    for size in sorted({p.size for p, _ in placed}):
+        group = [(p, at) for p, at in placed if p.size == size]
+        gpu.state.point_size_set(size + 3.0)        # a dark rim keeps points visible on any shading
+        batch_for_shader(shader, "POINTS", {"pos": [(at.x, at.y, 0.0) for _, at in group],
+                                            "color": [(0.0, 0.0, 0.0, 0.8)] * len(group)}).draw(shader)
+        gpu.state.point_size_set(size)
+        batch_for_shader(shader, "POINTS", {"pos": [(at.x, at.y, 0.0) for _, at in group],
+                                            "color": [p.colour for p, _ in group]}).draw(shader)
+    gpu.state.point_size_set(1.0)
+    gpu.state.blend_set("NONE")
+    font = 0
+    blf.enable(font, blf.SHADOW)
+    blf.shadow(font, 3, 0.0, 0.0, 0.0, 1.0)
+    blf.size(font, LABEL_SIZE)
+    for p, at in placed:
+        blf.color(font, *p.colour)
+        blf.position(font, at.x + p.size / 2 + 3, at.y - LABEL_SIZE / 3, 0)
+        blf.draw(font, p.label)
+    blf.size(font, HINT_SIZE)
+    blf.color(font, *fp_points.COLOURS["chosen"])
+    lines = textwrap.wrap("Next: " + result.hint, HINT_WIDTH)
+    for row, line in enumerate(lines):
+        blf.position(font, 20, region.height - 80 - row * (HINT_SIZE + 5), 0)
+        blf.draw(font, line)
+    blf.disable(font, blf.SHADOW)
+
+
+def draw(layout, context) -> None:
+    """The Head Setup panel's overlay toggle and the chosen point's place, in words."""
+    layout.prop(context.window_manager, PROPERTY, toggle=True, icon="OVERLAY")
+    head = head_of(context)
+    if head is None:
+        return
+    result = head_overlay(context)
+    column = layout.column(align=True)
+    for line in textwrap.wrap(result.hint, 48):
+        column.label(text=line)
+    proposed = headsetup.proposed(head) & {p.id for p in result.points}
+    column.label(text=f"{len(result.points) - len(proposed)} marked, {len(proposed)} proposed", icon="INFO")
+
+
+@persistent
+def _geometry_changed(scene, depsgraph) -> None:
+    global _revision
+    if any(u.is_updated_geometry for u in depsgraph.updates):
+        _revision += 1
+
+
+@persistent
+def _file_loaded(*_args) -> None:
+    _cache.clear()
+
+
+def register() -> None:
+    bpy.types.WindowManager.fdl_feature_point_overlay = BoolProperty(
+        name="Feature Point Overlay", description="Show the head's feature points in the 3D Viewport: "
+        "marked, proposed (to accept) and the one to mark next, with where it goes",
+        get=lambda self: enabled(), set=lambda self, value: enable(value))
+    bpy.app.handlers.depsgraph_update_post.append(_geometry_changed)
+    bpy.app.handlers.load_post.append(_file_loaded)
+
+
+def unregister() -> None:
+    enable(False)
+    bpy.app.handlers.load_post.remove(_file_loaded)
+    bpy.app.handlers.depsgraph_update_post.remove(_geometry_changed)
+    del bpy.types.WindowManager.fdl_feature_point_overlay
