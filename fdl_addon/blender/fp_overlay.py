@@ -28,6 +28,7 @@ from .opsutil import head_of
 PROPERTY = "fdl_feature_point_overlay"
 LABEL_SIZE, HINT_SIZE = 11, 13
 HINT_WIDTH = 90                                 # characters per line of the hint
+HINT_LEFT, HINT_TOP = 20, 80                    # pixels from the region's left and top (below the header)
 
 _handle = None
 _revision = 0                                   # bumped whenever some mesh's geometry changes
@@ -78,18 +79,23 @@ def _draw() -> None:
     region, view = context.region, context.region_data
     if result is None or region is None or view is None:
         return
-    placed = [(p, location_3d_to_region_2d(region, view, p.position)) for p in result.points]
+    draw_overlay(result, lambda at: location_3d_to_region_2d(region, view, at), region.height)
+
+
+def draw_overlay(result: fp_points.Overlay, project, height: int) -> None:
+    """Draw ``result`` in a region's pixel space: ``project`` takes a world position to the
+    region's pixels (None when it is behind the view); the hint goes under the region's top."""
+    placed = [(p, project(p.position)) for p in result.points]
     placed = [(p, at) for p, at in placed if at is not None]
     shader = gpu.shader.from_builtin("POINT_FLAT_COLOR")
     gpu.state.blend_set("ALPHA")
     for size in sorted({p.size for p, _ in placed}):
         group = [(p, at) for p, at in placed if p.size == size]
+        spots = [(at[0], at[1], 0.0) for _, at in group]
         gpu.state.point_size_set(size + 3.0)        # a dark rim keeps points visible on any shading
-        batch_for_shader(shader, "POINTS", {"pos": [(at.x, at.y, 0.0) for _, at in group],
-                                            "color": [(0.0, 0.0, 0.0, 0.8)] * len(group)}).draw(shader)
+        batch_for_shader(shader, "POINTS", {"pos": spots, "color": [(0.0, 0.0, 0.0, 0.8)] * len(group)}).draw(shader)
         gpu.state.point_size_set(size)
-        batch_for_shader(shader, "POINTS", {"pos": [(at.x, at.y, 0.0) for _, at in group],
-                                            "color": [p.colour for p, _ in group]}).draw(shader)
+        batch_for_shader(shader, "POINTS", {"pos": spots, "color": [p.colour for p, _ in group]}).draw(shader)
     gpu.state.point_size_set(1.0)
     gpu.state.blend_set("NONE")
     font = 0
@@ -98,13 +104,12 @@ def _draw() -> None:
     blf.size(font, LABEL_SIZE)
     for p, at in placed:
         blf.color(font, *p.colour)
-        blf.position(font, at.x + p.size / 2 + 3, at.y - LABEL_SIZE / 3, 0)
+        blf.position(font, at[0] + p.size / 2 + 3, at[1] - LABEL_SIZE / 3, 0)
         blf.draw(font, p.label)
     blf.size(font, HINT_SIZE)
     blf.color(font, *fp_points.COLOURS["chosen"])
-    lines = textwrap.wrap("Next: " + result.hint, HINT_WIDTH)
-    for row, line in enumerate(lines):
-        blf.position(font, 20, region.height - 80 - row * (HINT_SIZE + 5), 0)
+    for row, line in enumerate(textwrap.wrap("Next: " + result.hint, HINT_WIDTH)):
+        blf.position(font, HINT_LEFT, height - HINT_TOP - row * (HINT_SIZE + 5), 0)
         blf.draw(font, line)
     blf.disable(font, blf.SHADOW)
 
