@@ -5,7 +5,7 @@ in the panel highlighted, and where that point goes, in words, in the view's cor
 The toggle is ``WindowManager.fdl_feature_point_overlay`` (a button in the Head Setup panel): on,
 it adds one ``SpaceView3D`` draw handler; off, and on unregister, it removes it. What to draw
 comes from :func:`.fp_points.overlay`; the callback only projects, uploads and draws. The points'
-positions on the mesh are read again only after the mesh changes (a depsgraph update with
+positions on the mesh are read again only after the mesh changes (a depsgraph update of a mesh's
 geometry, or another set of vertex groups), not on every redraw. The handler outlives file loads;
 it draws whatever head the loaded file has, and nothing when there is none.
 """
@@ -131,7 +131,9 @@ def draw(layout, context) -> None:
 @persistent
 def _geometry_changed(scene, depsgraph) -> None:
     global _revision
-    if any(u.is_updated_geometry for u in depsgraph.updates):
+    # A mesh datablock of its own, not an object: an armature-deformed head re-evaluates its
+    # geometry whenever it moves, while its marks and neutral shape stay as they were.
+    if any(u.is_updated_geometry and isinstance(u.id, bpy.types.Mesh) for u in depsgraph.updates):
         _revision += 1
 
 
