@@ -82,14 +82,17 @@ def proposed(obj) -> set[str]:
 
 def propose_marked(obj, names) -> None:
     """Note ``names`` (just marked from proposals) as proposed, to be accepted."""
-    obj[PROPOSED_PROP] = " ".join(sorted(proposed(obj) | set(names)))
+    _store_proposed(obj, proposed(obj) | set(names))
 
 
 def accept(obj, names=None) -> None:
     """Accept the proposed ``names`` (all of them when None)."""
-    left = set() if names is None else proposed(obj) - set(names)
-    if left:
-        obj[PROPOSED_PROP] = " ".join(sorted(left))
+    _store_proposed(obj, set() if names is None else proposed(obj) - set(names))
+
+
+def _store_proposed(obj, names: set[str]) -> None:
+    if names:
+        obj[PROPOSED_PROP] = " ".join(sorted(names))
     else:
         obj.pop(PROPOSED_PROP, None)
 

@@ -33,6 +33,7 @@ from bpy.props import (
 from ..engine.faps import FAPS
 from ..engine.look import LOOK_FIELDS, Look
 from ..engine.storyboard import DIRECTIONS, EYE_SIGNATURES, GAZE_MODES, ExpressionEntry, EyeEntry
+from ..retarget import fp_reference
 from . import rigmap
 
 _BEHAVIOUR_HELP = {
@@ -65,8 +66,9 @@ def _feature_point_items():
             moved_by.setdefault(f.feature_point, []).append(f.name)
     items = []
     for fp in FEATURE_POINTS:
-        used = ", ".join(moved_by.get(fp, [])[:3]) or "FAPU reference"
-        items.append((fp, f"FP {fp}", f"Feature point {fp} ({used})"))
+        used = "moved by " + ", ".join(moved_by[fp][:3]) if fp in moved_by else "a FAPU reference"
+        point = fp_reference.describe(fp)
+        items.append((fp, point.label, f"{point.where[0].upper()}{point.where[1:]}; {used}"))
     return items
 
 

@@ -14,7 +14,7 @@ from rigtools import open_rig
 import fdl_addon.blender as addon
 from fdl_addon import assets
 from fdl_addon.blender import fp_overlay, fp_picture, fp_points, headsetup, rigmap
-from fdl_addon.blender.props import FEATURE_POINTS
+from fdl_addon.blender.props import FEATURE_POINT_ITEMS, FEATURE_POINTS
 from fdl_addon.retarget import fp_reference
 
 
@@ -64,6 +64,10 @@ def test_every_listed_point_has_a_label_and_where_it_goes():
         assert point.name and point.label.startswith(fp + " ")
         assert len(point.where) > 15 and point.hint.startswith(f"{fp} {point.name}: ")
     assert fp_reference.describe("2.1").hint == "2.1 chin: bottom of the chin, on the mid-line"
+    listed = {fp: (label, tip) for fp, label, tip in FEATURE_POINT_ITEMS}      # the panel's list
+    assert listed["3.5"] == ("3.5 pupil L", "Centre of the left pupil (the front of the left eyeball); "
+                             "moved by dilate_l_pupil")
+    assert listed["9.15"][1].endswith("; a FAPU reference")
     assert len(fp_reference.points()) == 84                  # groups 2-11 of the standard
 
 
