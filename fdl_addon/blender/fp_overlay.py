@@ -1,6 +1,7 @@
 """Head Setup's viewport overlay of the feature points: on the active head, every marked point with
 its MPEG-4 id and short name (proposed points not accepted yet in another colour), the point chosen
-in the panel highlighted, and where that point goes, in words, in the view's corner.
+in the panel highlighted, and where that point goes, in words, in the view's lower left corner. It is
+hidden with the view's other overlays.
 
 The toggle is ``WindowManager.fdl_feature_point_overlay`` (a button in the Head Setup panel): on,
 it adds one ``SpaceView3D`` draw handler; off, and on unregister, it removes it. What to draw
@@ -28,7 +29,7 @@ from .opsutil import head_of
 PROPERTY = "fdl_feature_point_overlay"
 LABEL_SIZE, HINT_SIZE = 11, 13
 HINT_WIDTH = 90                                 # characters per line of the hint
-HINT_LEFT, HINT_TOP = 20, 80                    # pixels from the region's left and top (below the header)
+HINT_LEFT, HINT_BOTTOM = 60, 30                 # pixels from the region's left (past the toolbar) and bottom
 
 _handle = None
 _revision = 0                                   # bumped whenever some mesh's geometry changes
@@ -76,15 +77,16 @@ def _draw() -> None:
     except ReferenceError:                      # the head went away between two redraws
         _cache.clear()
         return
-    region, view = context.region, context.region_data
-    if result is None or region is None or view is None:
+    region, view, space = context.region, context.region_data, context.space_data
+    if result is None or region is None or view is None or (space is not None and not space.overlay.show_overlays):
         return
-    draw_overlay(result, lambda at: location_3d_to_region_2d(region, view, at), region.height)
+    draw_overlay(result, lambda at: location_3d_to_region_2d(region, view, at), context.preferences.system.ui_scale)
 
 
-def draw_overlay(result: fp_points.Overlay, project, height: int) -> None:
+def draw_overlay(result: fp_points.Overlay, project, scale: float = 1.0) -> None:
     """Draw ``result`` in a region's pixel space: ``project`` takes a world position to the
-    region's pixels (None when it is behind the view); the hint goes under the region's top."""
+    region's pixels (None when it is behind the view); ``scale`` is the interface's scale. The
+    hint goes to the bottom left, where the view draws no text of its own."""
     placed = [(p, project(p.position)) for p in result.points]
     placed = [(p, at) for p, at in placed if at is not None]
     shader = gpu.shader.from_builtin("POINT_FLAT_COLOR")
@@ -92,24 +94,34 @@ def draw_overlay(result: fp_points.Overlay, project, height: int) -> None:
     for size in sorted({p.size for p, _ in placed}):
         group = [(p, at) for p, at in placed if p.size == size]
         spots = [(at[0], at[1], 0.0) for _, at in group]
-        gpu.state.point_size_set(size + 3.0)        # a dark rim keeps points visible on any shading
+        gpu.state.point_size_set((size + 3.0) * scale)    # a dark rim keeps points visible on any shading
         batch_for_shader(shader, "POINTS", {"pos": spots, "color": [(0.0, 0.0, 0.0, 0.8)] * len(group)}).draw(shader)
-        gpu.state.point_size_set(size)
+        gpu.state.point_size_set(size * scale)
         batch_for_shader(shader, "POINTS", {"pos": spots, "color": [p.colour for p, _ in group]}).draw(shader)
     gpu.state.point_size_set(1.0)
     gpu.state.blend_set("NONE")
     font = 0
     blf.enable(font, blf.SHADOW)
     blf.shadow(font, 3, 0.0, 0.0, 0.0, 1.0)
-    blf.size(font, LABEL_SIZE)
-    for p, at in placed:
+    blf.size(font, LABEL_SIZE * scale)
+    taken: list[tuple[float, float, float, float]] = []
+    # The chosen point's label first, then the proposed ones; a label that would cover one already
+    # written waits until the view is zoomed in far enough to leave it room.
+    for p, at in sorted(placed, key=lambda item: ("chosen", "proposed", "marked").index(item[0].kind)):
+        x, y = at[0] + (p.size / 2 + 3) * scale, at[1] - LABEL_SIZE * scale / 3
+        width, height = blf.dimensions(font, p.label)
+        box = (x, y, x + width, y + height)
+        if any(box[0] < t[2] and t[0] < box[2] and box[1] < t[3] and t[1] < box[3] for t in taken):
+            continue
+        taken.append(box)
         blf.color(font, *p.colour)
-        blf.position(font, at[0] + p.size / 2 + 3, at[1] - LABEL_SIZE / 3, 0)
+        blf.position(font, x, y, 0)
         blf.draw(font, p.label)
-    blf.size(font, HINT_SIZE)
+    blf.size(font, HINT_SIZE * scale)
     blf.color(font, *fp_points.COLOURS["chosen"])
-    for row, line in enumerate(textwrap.wrap("Next: " + result.hint, HINT_WIDTH)):
-        blf.position(font, HINT_LEFT, height - HINT_TOP - row * (HINT_SIZE + 5), 0)
+    lines = textwrap.wrap("Next: " + result.hint, HINT_WIDTH)
+    for row, line in enumerate(lines):
+        blf.position(font, HINT_LEFT * scale, (HINT_BOTTOM + (len(lines) - 1 - row) * (HINT_SIZE + 5)) * scale, 0)
         blf.draw(font, line)
     blf.disable(font, blf.SHADOW)
 

@@ -37,7 +37,7 @@ with offscreen.bind():
     with gpu.matrix.push_pop(), gpu.matrix.push_pop_projection():
         gpu.matrix.load_matrix(mathutils.Matrix.Identity(4))
         gpu.matrix.load_projection_matrix(pixels)
-        fp_overlay.draw_overlay(result, project, SIZE)
+        fp_overlay.draw_overlay(result, project)
     image = np.array(framebuffer.read_color(0, 0, SIZE, SIZE, 4, 0, "FLOAT").to_list())
 points = {}
 for fp in ("9.3", "5.1", "2.1"):
@@ -45,7 +45,7 @@ for fp in ("9.3", "5.1", "2.1"):
     block = image[y - 1:y + 2, x - 1:x + 2].reshape(-1, 4)
     points[fp] = {"kind": result.point(fp).kind, "colour": np.median(block, axis=0).tolist(),
                   "label_pixels": int((image[y - 6:y + 10, x + 8:x + 60, 3] > 0.5).sum())}
-hint = image[SIZE - fp_overlay.HINT_TOP - 4:SIZE - fp_overlay.HINT_TOP + 14, fp_overlay.HINT_LEFT:SIZE]
+hint = image[fp_overlay.HINT_BOTTOM - 4:fp_overlay.HINT_BOTTOM + 14, fp_overlay.HINT_LEFT:SIZE]
 chosen = np.array(fp_points.COLOURS["chosen"])
 report(points=points, colours=fp_points.COLOURS,
        hint_pixels=int((np.abs(hint - chosen).sum(axis=2) < 0.3).sum()), drawn=int((image[..., 3] > 0).sum()))
@@ -61,4 +61,4 @@ def test_the_overlay_draws_each_point_in_its_colour_with_labels_and_the_hint(run
     for fp, p in result["points"].items():
         assert p["colour"] == pytest.approx(result["colours"][p["kind"]], abs=0.05), fp
         assert p["label_pixels"] > 15, fp                         # its label is written beside it
-    assert result["hint_pixels"] > 100                             # "Next: 9.3 nose tip: ..." at the top
+    assert result["hint_pixels"] > 100                             # "Next: 9.3 nose tip: ..." at the bottom
