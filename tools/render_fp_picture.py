@@ -34,10 +34,10 @@ from fdl_addon.blender.props import FEATURE_POINTS  # noqa: E402
 #: Views: name -> (direction from the face to the camera, camera rotation, pixels, share of the
 #: feature points' extent to frame, the points framed: all or only the mouth's).
 VIEWS = {"front": (Vector((0, -1, 0)), (math.pi / 2, 0, 0), 560, 1.35, None),
-         "mouth": (Vector((0, -1, 0)), (math.pi / 2, 0, 0), 280, 1.6, ("2.", "8.", "9.15")),
+         "mouth": (Vector((0, -1, 0)), (math.pi / 2, 0, 0), 280, 1.3, ("2.", "8.", "9.15")),
          "left side": (Vector((1, 0, 0)), (math.pi / 2, 0, math.pi / 2), 280, 1.3, None)}
 BGR = {"mid": (50, 50, 50), "L": (10, 100, 230), "R": (210, 90, 10)}   # mid-line, the face's left, right
-FONT, SCALE = cv2.FONT_HERSHEY_SIMPLEX, 0.42
+FONT, SCALE = cv2.FONT_HERSHEY_SIMPLEX, 0.45
 POSTERIZE = 12                                 # grey levels merged, so the PNG stays small
 
 
@@ -83,7 +83,7 @@ def label(image, marks) -> None:
         if abs(dx) > 9 or dy:
             end = (bx + w if dx < 0 else bx, by - h // 2)
             cv2.line(image, (x, y), end, BGR[side], 1, cv2.LINE_AA)
-        cv2.putText(image, fp, (bx, by), FONT, SCALE, (255, 255, 255), 3, cv2.LINE_AA)     # an outline
+        cv2.putText(image, fp, (bx, by), FONT, SCALE, (255, 255, 255), 2, cv2.LINE_AA)     # an outline
         cv2.putText(image, fp, (bx, by), FONT, SCALE, BGR[side], 1, cv2.LINE_AA)
 
 
