@@ -215,3 +215,12 @@ def test_the_reference_picture_is_bundled_small_and_loads(registered):
     for colour in ((10, 100, 230), (210, 90, 10)):
         near = np.abs(bgr - colour).sum(axis=2) < 40
         assert near.sum() > 15 * 20, colour
+
+
+def test_setting_the_head_up_accepts_its_proposals(registered):
+    monkey = suzanne()
+    assert bpy.ops.fdl.propose_points() == {"FINISHED"}
+    assert headsetup.proposed(monkey)
+    assert bpy.ops.fdl.setup_head() == {"FINISHED"}
+    assert headsetup.proposed(monkey) == set() and headsetup.PROPOSED_PROP not in monkey
+    assert {p.kind for p in fp_overlay.head_overlay(bpy.context).points} <= {"marked", "chosen"}
