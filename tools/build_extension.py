@@ -40,7 +40,8 @@ REQUIREMENTS = ("lupa==2.8", "opencv-python-headless==4.11.0.86", "pocketsphinx=
 PYTHON_VERSIONS = ("3.11", "3.13")
 #: What goes into ``fdl_addon/assets/``: folder there -> (repository folder, file patterns).
 ASSETS = {"heads": ("rigs", ("*.blend",)),
-          "sample_scenes": ("sample_scenes", ("*.fdl", "*.sb", "*.txt", "*.wav"))}
+          "sample_scenes": ("sample_scenes", ("*.fdl", "*.sb", "*.txt", "*.wav")),
+          "pictures": ("pictures", ("*.png",))}
 
 # Blender platform -> the wheel platform tags pip may pick for it. pip extends a macOS tag to the
 # older macOS releases itself; manylinux tags are listed one by one (Blender needs glibc 2.28).

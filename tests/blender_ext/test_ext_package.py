@@ -29,7 +29,8 @@ def test_build_without_wheels_validates_and_holds_the_whole_addon(tmp_path):
     for needed in ("blender_manifest.toml", "__init__.py", "engine/data/expressions.json",
                    "engine/fdlwrite.py", "blender/ops_scene.py", "blender/panels.py",
                    "assets/heads/round_head.blend", "assets/heads/long_head.blend",
-                   "assets/sample_scenes/sample.fdl", "assets/sample_scenes/speech.wav"):
+                   "assets/sample_scenes/sample.fdl", "assets/sample_scenes/speech.wav",
+                   "assets/pictures/feature_points.png"):
         assert needed in names
     assert not any(n.startswith("assets/") and n.endswith(".py") for n in names)
     assert not any("__pycache__" in n or n.endswith(".pyc") or n.startswith("wheels/") for n in names)
