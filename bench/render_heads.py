@@ -62,12 +62,13 @@ def load_head(which: str, rig_dir: Path):
 
 
 def stage(scene, mesh, engine: str, size: int, samples: int) -> None:
-    """Camera framing the face, lights and render settings."""
+    """Camera framing the face from brows to chin, lights and render settings."""
     fp = rigmap.feature_points(mesh)
     brow = fp["4.3"][1] if "4.3" in fp else fp["3.5"][1] + 0.4 * (fp["3.5"][1] - fp["2.1"][1])
     face_height = brow - fp["2.1"][1]                  # chin to brow
-    frame_height = 2.3 * face_height
-    centre_z = fp["2.1"][1] + 0.75 * face_height
+    # the face fills the frame (brows to chin, a margin around): the mouth is what is judged
+    frame_height = 1.45 * face_height
+    centre_z = fp["2.1"][1] + 0.47 * face_height
     cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
     scene.collection.objects.link(cam)
     cam.data.lens = 85
@@ -118,7 +119,8 @@ def stage(scene, mesh, engine: str, size: int, samples: int) -> None:
 def render_rig(which: str, rig_dir: Path, out: Path, engine: str, size: int, samples: int) -> list[Path]:
     mesh, armature = load_head(which, rig_dir)
     scene = bpy.context.scene
-    report = bake.bake(pose_stream(), mesh, armature, scene=scene)
+    # one pose per frame: the scene takes the stream's rate, or resampling would blend neighbours
+    report = bake.bake(pose_stream(), mesh, armature, scene=scene, fit_scene=True)
     for warning in report.warnings:
         print(f"{which}: warning: {warning}")
     stage(scene, mesh, engine, size, samples)
