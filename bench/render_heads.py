@@ -67,8 +67,8 @@ def stage(scene, mesh, engine: str, size: int, samples: int) -> None:
     brow = fp["4.3"][1] if "4.3" in fp else fp["3.5"][1] + 0.4 * (fp["3.5"][1] - fp["2.1"][1])
     face_height = brow - fp["2.1"][1]                  # chin to brow
     # the face fills the frame (brows to chin, a margin around): the mouth is what is judged
-    frame_height = 1.45 * face_height
-    centre_z = fp["2.1"][1] + 0.47 * face_height
+    frame_height = 1.6 * face_height
+    centre_z = fp["2.1"][1] + 0.52 * face_height
     cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
     scene.collection.objects.link(cam)
     cam.data.lens = 85

@@ -302,6 +302,9 @@ def ear_weight(face: Face, side: str) -> np.ndarray:
 
 
 def tongue_weight(face: Face, tip: bool) -> np.ndarray:
+    """The tongue body about 6.2, or its tip: the front half, most along the middle, so a thrust or
+    raised tip narrows to a point that fits between the lips instead of pushing its sides into the
+    corners of the mouth."""
     p, co = face.points, face.co
     part = face.part_of("6.1")
     if not tip:
@@ -309,7 +312,9 @@ def tongue_weight(face: Face, tip: bool) -> np.ndarray:
         return fall(np.linalg.norm(co - p["6.2"], axis=1), 1.6 * length) * part
     axis = p["6.1"] - p["6.2"]
     u = (co - p["6.2"]) @ axis / (axis @ axis)
-    return smooth(u) * part
+    half_width = np.abs(co[part, 0] - p["6.1"][0]).max()
+    middle = 1.0 - smooth(np.abs(co[:, 0] - p["6.1"][0]) / half_width)
+    return smooth(u) * middle * part
 
 
 def jaw_weight(face: Face, pivot: np.ndarray) -> np.ndarray:

@@ -1,0 +1,105 @@
+"""Faces that read (real bpy): every viseme moves the mouth's feature points visibly away from every
+other one, f/v brings the lower lip up and back to the upper teeth, th puts the tongue tip between
+the teeth without it leaving the mouth or entering the lips, o and u are rounded."""
+
+import numpy as np
+import pytest
+from mathutils import Vector
+from mathutils.bvhtree import BVHTree
+from rigtools import evaluated_face_coords, open_rig, point_at, stream_of
+
+from fdl_addon.blender import bake, rigmap, shapekeys
+from fdl_addon.engine.visemes import VISEME_NAMES, viseme_table
+
+MOUTH = ("2.2", "2.3", "2.4", "2.5", "2.6", "2.7", "2.8", "2.9", "8.1", "8.2", "8.3", "8.4", "6.1")
+VISEMES = VISEME_NAMES[1:]
+
+
+class Posed:
+    """A head baked through rest and all 14 visemes: deformed positions per pose."""
+
+    def __init__(self, head: str):
+        self.mesh, armature = open_rig(head)
+        table = viseme_table()
+        frames = [{}] + [{n + 1: v for n, v in enumerate(table[i]) if v} for i in range(1, 15)]
+        report = bake.bake(stream_of(frames), self.mesh, armature)
+        self.groups = rigmap.feature_point_groups(self.mesh)
+        self.fapu = rigmap.compute_fapu(rigmap.feature_points(self.mesh, self.groups))
+        label = shapekeys.components(self.mesh.data)
+        self.part = {name: label == label[self.groups[fp][0][0]] for name, fp in (("skin", "2.1"), ("tongue", "6.1"))}
+        self.coords = {pose: evaluated_face_coords(self.mesh, report.frame_start + i)
+                       for i, pose in enumerate(("rest", *VISEMES))}
+
+    def point(self, pose: str, name: str) -> np.ndarray:
+        return point_at(self.coords[pose], self.groups, name)
+
+    def mouth(self, pose: str) -> np.ndarray:
+        return np.array([self.point(pose, n) for n in MOUTH])
+
+    def depth_in_skin(self, pose: str, part: str) -> float:
+        """How deep (in MNS0) the deepest vertex of ``part`` lies inside the skin's flesh: from the
+        nearest point of the closed skin surface, against its outward normal."""
+        co = self.coords[pose]
+        skin = self.part["skin"]
+        polys = [tuple(p.vertices) for p in self.mesh.data.polygons if skin[p.vertices[0]]]
+        tree = BVHTree.FromPolygons([Vector(c) for c in co], polys)
+        deepest = 0.0
+        for v in np.flatnonzero(self.part[part]):
+            at = Vector(co[v])
+            location, normal, _, _ = tree.find_nearest(at)
+            deepest = max(deepest, -(at - location).dot(normal))
+        return deepest / self.fapu["MNS0"]
+
+
+@pytest.fixture(scope="module", params=["round", "long"])
+def posed(request):
+    return Posed(request.param)
+
+
+def test_every_viseme_moves_the_mouth_visibly_away_from_every_other(posed):
+    shapes = {v: posed.mouth(v) for v in VISEMES}
+    unit = posed.fapu["MNS0"]
+    closest = min((np.linalg.norm(shapes[a] - shapes[b], axis=1).max() / unit, a, b)
+                  for i, a in enumerate(VISEMES) for b in VISEMES[i + 1:])
+    # a tenth of the nose-to-mouth distance: a millimetre or two on a real face
+    assert closest[0] > 0.1, closest
+
+
+def test_fv_tucks_the_lower_lip_up_and_back_under_the_upper_teeth(posed):
+    rest_lip, lip = posed.point("rest", "2.3"), posed.point("fv", "2.3")
+    assert lip[1] - rest_lip[1] > 0.04 * posed.fapu["MNS0"]            # up
+    assert rest_lip[2] - lip[2] > 0.15 * posed.fapu["MNS0"]            # back
+    upper_teeth = posed.coords["fv"][shapekeys.components(posed.mesh.data) == 1]
+
+    def to_teeth(pose):
+        return np.linalg.norm(upper_teeth - posed.point(pose, "2.3"), axis=1).min()
+
+    assert to_teeth("fv") < 0.75 * to_teeth("rest")                   # a quarter of the way there
+    # the upper lip lifts off the teeth it shows
+    assert posed.point("fv", "2.2")[1] - posed.point("rest", "2.2")[1] > 0.08 * posed.fapu["MNS0"]
+
+
+def test_th_puts_the_tongue_tip_between_the_teeth_and_keeps_it_in_the_mouth(posed):
+    tip, upper, lower = posed.point("th", "6.1"), posed.point("th", "2.2"), posed.point("th", "2.3")
+    assert lower[1] < tip[1] < upper[1] + 0.05 * posed.fapu["MNS0"]
+    teeth = shapekeys.components(posed.mesh.data)
+    front_teeth = posed.coords["th"][(teeth == 1) | (teeth == 2)][:, 2].max()
+    assert tip[2] > front_teeth - 0.25 * posed.fapu["MNS0"]             # reaches the teeth
+    assert tip[2] < min(lower[2], upper[2])                             # behind the lips
+    assert posed.depth_in_skin("th", "tongue") < 0.02
+    assert posed.depth_in_skin("rest", "tongue") < 0.02
+
+
+@pytest.mark.parametrize("vowel", ["o", "u"])
+def test_o_and_u_are_rounded(posed, vowel):
+    def width(pose):
+        return posed.point(pose, "2.4")[0] - posed.point(pose, "2.5")[0]
+
+    def opening(pose):
+        return posed.point(pose, "2.2")[1] - posed.point(pose, "2.3")[1]
+
+    assert width(vowel) < 0.7 * width("rest")
+    assert width(vowel) < 0.7 * width("a") and width(vowel) < 0.6 * width("i")
+    assert opening(vowel) > 0.3 * posed.fapu["MNS0"]
+    forward = posed.point(vowel, "8.1")[2] - posed.point("rest", "8.1")[2]
+    assert forward > 0.1 * posed.fapu["MNS0"]
