@@ -63,6 +63,7 @@ class Face:
     points: dict                   # "8.3" -> (3,) position
     members: dict                  # "8.3" -> vertex indices
     fapu: dict
+    edges: np.ndarray | None = None   # (m, 2) vertex pairs, for :func:`relax`
 
     def has(self, *names) -> bool:
         return all(n in self.points for n in names)
@@ -79,13 +80,50 @@ UPPER_OUTER = ("8.4", "8.6", "8.1", "8.5", "8.3")
 LOWER_OUTER = ("8.4", "8.8", "8.2", "8.7", "8.3")
 
 
+def lip_sides(face: Face, line: np.ndarray) -> np.ndarray:
+    """Which vertices go with the upper lip: whatever lies above the mouth line, except close to
+    it near the mouth, where a vertex goes with whichever of 2.2 and 2.3 it is nearer to along the
+    mesh's edges. A closed mouth slit leaves the walls of both lips a hair's breadth from the mouth
+    line, where height alone cannot tell them apart (a wall vertex put with the other lip hangs a
+    curtain across the open mouth)."""
+    above = face.co[:, 1] >= line
+    if face.edges is None or not len(face.edges):
+        return above
+    p, co = face.points, face.co
+    centre = 0.5 * (p["2.2"] + p["2.3"])
+    near = (np.linalg.norm(co - centre, axis=1) < 0.75 * face.fapu["MW0"]) & face.part_of("2.2")
+    close = near & (np.abs(co[:, 1] - line) < 0.15 * face.fapu["MNS0"])
+    a, b = face.edges[:, 0], face.edges[:, 1]
+    keep = near[a] & near[b]
+    a, b = a[keep], b[keep]
+    length = np.linalg.norm(co[a] - co[b], axis=1)
+    dist = []
+    for seed in ("2.2", "2.3"):
+        d = np.full(len(co), np.inf)
+        d[face.members[seed]] = 0.0
+        while True:                      # shortest paths, all edges at once until nothing shortens
+            before = d.copy()
+            np.minimum.at(d, a, d[b] + length)
+            np.minimum.at(d, b, d[a] + length)
+            if np.array_equal(d, before):
+                break
+        dist.append(d)
+    reached = close & np.isfinite(dist[0]) & np.isfinite(dist[1])
+    return np.where(reached, dist[0] < dist[1], above)
+
+
 class Mouth:
     """Lip coordinates of every vertex, from the lip contour feature points."""
 
     REQUIRED = ("2.2", "2.3", "2.4", "2.5", "8.1", "8.2", "8.3", "8.4")
 
-    def __init__(self, face: Face):
+    def __init__(self, face: Face, jaw: np.ndarray | None = None):
+        """``jaw``: how far each vertex turns with the jaw. Given, the skin below the lower lip
+        follows the lip where it does not follow the jaw (a partition: a lip lowered with the jaw
+        open moves it once, never by both), and so may reach down to the chin; without it the lip's
+        region stops short of the chin."""
         self.face = face
+        self.jaw = None if jaw is None else np.clip(jaw, 0.0, 1.0)
         p, co = face.points, face.co
         mw, mns = face.fapu["MW0"], face.fapu["MNS0"]
         pairs = zip(UPPER_INNER, LOWER_INNER, strict=True)
@@ -93,7 +131,7 @@ class Mouth:
         inner.sort(key=lambda v: v[0])
         ix = np.array([v[0] for v in inner])
         self.line = np.interp(co[:, 0], ix, [v[1] for v in inner])          # mouth line y(x)
-        self.upper = co[:, 1] >= self.line
+        self.upper = lip_sides(face, self.line)
         h = co[:, 1] - self.line
         skin = face.part_of("2.2")
         self.corner_x = (p["2.5"][0], p["2.4"][0])
@@ -117,16 +155,25 @@ class Mouth:
         above_nose = (p["9.15"][1] - p["8.1"][1]) if "9.15" in p else 0.5 * mns
         chin = p.get("2.10", p.get("2.1"))
         below_chin = (p["8.2"][1] - chin[1]) if chin is not None else 0.6 * mns
-        self.skin_reach = (min(0.45 * mns, 0.85 * above_nose), min(0.6 * mns, 0.9 * below_chin))
+        lower_reach = 0.6 * mns if self.jaw is not None else min(0.6 * mns, 0.9 * below_chin)
+        self.skin_reach = (min(0.45 * mns, 0.85 * above_nose), lower_reach)
         self.behind = fall(self.depth - 0.12 * mw, 0.25 * mw) * skin
         self.corner_fade = 0.3 * mw
 
     def _contour_hat(self, names, name):
-        """Along-the-mouth weight of one contour point: 1 there, 0 at its neighbours."""
+        """Along-the-mouth weight of one contour point: 1 there, 0 at its neighbours. A head without
+        the points between the middle and the corners (2.6-2.9, 8.5-8.8, as Suzanne) has its middle
+        point carry the lip out to where they would be, halfway to the corners, so a lowered lip is
+        a U (as it is when those points follow the middle) instead of a V hanging from one vertex."""
         p = self.face.points
-        knots = sorted((p[n][0], n) for n in names if n in p)
+        corner_a, mid_a, middle, mid_b, corner_b = names
+        knots = [(p[n][0], n) for n in names if n in p]
+        if middle in p:
+            knots += [(0.5 * (p[middle][0] + p[c][0]), middle) for m, c in ((mid_a, corner_a), (mid_b, corner_b))
+                      if m not in p and c in p]
+        knots.sort()
         h = hats(self.face.co[:, 0], np.array([k[0] for k in knots]))
-        return h[:, [k[1] for k in knots].index(name)]
+        return h[:, [i for i, k in enumerate(knots) if k[1] == name]].sum(axis=1)
 
     def profile(self, contour: str, upper: bool | None):
         """Across-lip weight for the inner or outer contour on one lip (None: both lips)."""
@@ -141,7 +188,11 @@ class Mouth:
             w = np.where(t <= 1.0, 1.0, fall(self.beyond / reach, 1.0))
         if upper is not None:
             w = w * (self.upper == upper)
-        return w * self.behind
+        return w * self.behind * self._not_jaw()
+
+    def _not_jaw(self):
+        """1 above the mouth line; below it, the share of each vertex the jaw leaves to the lip."""
+        return 1.0 if self.jaw is None else np.where(self.upper, 1.0, 1.0 - self.jaw)
 
     def corner(self, name: str) -> np.ndarray:
         """A lip corner: both lips near it and the skin beyond it. The inner corner (2.4/2.5) and
@@ -164,7 +215,7 @@ class Mouth:
         share = np.maximum(smooth(self.t), smooth((ax - a_in) / (a_out - a_in)))
         if name.startswith("2."):
             share = 1.0 - share
-        return lateral * vertical * share * self.behind
+        return lateral * vertical * share * self.behind * self._not_jaw()
 
     def weight(self, name: str) -> np.ndarray:
         """Weight map of the lip FAPs moving feature point ``name``."""
@@ -315,6 +366,36 @@ def tongue_weight(face: Face, tip: bool) -> np.ndarray:
     half_width = np.abs(co[part, 0] - p["6.1"][0]).max()
     middle = 1.0 - smooth(np.abs(co[:, 0] - p["6.1"][0]) / half_width)
     return smooth(u) * middle * part
+
+
+def relax(face: Face, weight: np.ndarray, anchor: str, apart: np.ndarray | None = None,
+          limit: float = 0.2, rounds: int = 100) -> np.ndarray:
+    """Spread a weight map over the mesh's edges until no vertex differs from the mean of its
+    neighbours by more than ``limit`` of the map's peak. A region drawn in FAPU can change faster
+    than a coarse mesh has edges for (Suzanne's snout is a few edges across its jaw line): there one
+    vertex would turn with the jaw while its neighbour stays, a spike or a fold. A map already
+    smooth on its mesh stays as it is. Edges between ``apart`` and the other vertices do not count
+    (the lips part instead of dragging each other along); the result is scaled so that feature
+    point ``anchor`` keeps its weight."""
+    if face.edges is None or not len(face.edges):
+        return weight
+    a, b = face.edges[:, 0], face.edges[:, 1]
+    if apart is not None:
+        keep = apart[a] == apart[b]
+        a, b = a[keep], b[keep]
+    n = len(weight)
+    count = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
+    w = weight.astype(float).copy()
+    for _ in range(rounds):
+        mean = (np.bincount(a, w[b], n) + np.bincount(b, w[a], n)) / np.maximum(count, 1)
+        lap = np.where(count > 0, mean - w, 0.0)
+        steep = np.abs(lap) > limit * np.abs(w).max()
+        if not steep.any():
+            break
+        w[steep] += 0.5 * lap[steep]
+    idx = face.members[anchor]
+    before, after = weight[idx].mean(), w[idx].mean()
+    return w * (before / after) if abs(after) > 1e-9 else w
 
 
 def jaw_weight(face: Face, pivot: np.ndarray) -> np.ndarray:

@@ -72,12 +72,17 @@ class GenerateReport:
         return text
 
 
+def mesh_edges(mesh) -> np.ndarray:
+    """(m, 2) vertex indices of every edge."""
+    edges = np.empty(2 * len(mesh.edges), dtype=np.int64)
+    mesh.edges.foreach_get("vertices", edges)
+    return edges.reshape(-1, 2)
+
+
 def components(mesh) -> np.ndarray:
     """Connected-component label of every vertex."""
     n = len(mesh.vertices)
-    edges = np.empty(2 * len(mesh.edges), dtype=np.int64)
-    mesh.edges.foreach_get("vertices", edges)
-    edges = edges.reshape(-1, 2)
+    edges = mesh_edges(mesh)
     order = np.argsort(np.concatenate([edges[:, 0], edges[:, 1]]), kind="stable")
     nbr = np.concatenate([edges[:, 1], edges[:, 0]])[order]
     start = np.searchsorted(np.concatenate([edges[:, 0], edges[:, 1]])[order], np.arange(n + 1))
@@ -103,7 +108,8 @@ def face_context(obj) -> regions.Face:
     co = rigmap.local_to_face(rigmap.basis_coords(obj))
     points = rigmap.average_points(co, groups)
     fapu = rigmap.compute_fapu(points, obj.name)
-    return regions.Face(co, components(obj.data), points, {k: v[0] for k, v in groups.items()}, fapu)
+    return regions.Face(co, components(obj.data), points, {k: v[0] for k, v in groups.items()}, fapu,
+                        mesh_edges(obj.data))
 
 
 def _bone_head(obj, armature, name):
@@ -205,6 +211,25 @@ def _region(face: regions.Face, number: int, mouth):
     if 65 <= number <= 68:
         return regions.ear_weight(face, "L" if number % 2 else "R")
     return "no generator rule"
+
+
+def _jaw_share(obj, face, armature, bones, jaw: str, mouth) -> np.ndarray | None:
+    """How far each vertex turns with the jaw: the jaw bone's vertex group, or the region of the jaw
+    keys (relaxed on the mesh's edges; None without a chin point). The lip regions give way to it
+    below the mouth (:class:`regions.Mouth`), so a lip lowered with the jaw open moves that skin
+    once, never by both (which pulled Suzanne's chin into a spike)."""
+    if jaw == "bone":
+        name = rigmap.find_bones(armature, bones).get("jaw")
+        group = rigmap.group_members(obj, [name]).get(name) if name else None
+        if group is None:
+            return None
+        share = np.zeros(len(face.co))
+        share[group[0]] = group[1]
+        return share
+    if "2.1" not in face.points:
+        return None
+    weight = regions.jaw_weight(face, jaw_pivot(obj, face, armature, bones))
+    return regions.relax(face, weight, "2.1", None if mouth is None else mouth.upper)
 
 
 def _translation(face, weight, number, magnitude, sign=1.0):
@@ -360,6 +385,9 @@ def _generate(obj, armature, only, jaw, bones) -> GenerateReport:
         mouth = regions.Mouth(face) if face.has(*regions.Mouth.REQUIRED) else None
     except (KeyError, ValueError):
         mouth = None
+    jaw_share = _jaw_share(obj, face, armature, bones, jaw, mouth)
+    if mouth is not None and jaw_share is not None:
+        mouth = regions.Mouth(face, jaw_share)
     wanted = sorted(DESIGN if only is None else set(only) & set(DESIGN))
     for number in wanted:
         pos, neg = DESIGN[number]
@@ -396,7 +424,7 @@ def _generate(obj, armature, only, jaw, bones) -> GenerateReport:
                     report.skipped[number] = f"no feature point {rigmap.FP_PREFIX}2.1"
                     continue
                 pivot = jaw_pivot(obj, face, armature, bones)
-                weight = regions.jaw_weight(face, pivot)
+                weight = jaw_share
                 if number == 3:
                     steps = INBETWEENS["pos"] + 2
                     for k, delta in enumerate(_rotation_chain(face, weight, 3, pos, pivot, 1.0, steps), 1):

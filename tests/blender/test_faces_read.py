@@ -1,14 +1,17 @@
 """Faces that read (real bpy): every viseme moves the mouth's feature points visibly away from every
 other one, f/v brings the lower lip up and back to the upper teeth, th puts the tongue tip between
-the teeth without it leaving the mouth or entering the lips, o and u are rounded."""
+the teeth without it leaving the mouth or entering the lips, o and u are rounded; on Suzanne (whose
+skin closes her mouth, over a chin just below the lip) opening the jaw with the lip parts her lips
+without a spike."""
 
+import bpy
 import numpy as np
 import pytest
 from mathutils import Vector
 from mathutils.bvhtree import BVHTree
 from rigtools import evaluated_face_coords, open_rig, point_at, stream_of
 
-from fdl_addon.blender import bake, rigmap, shapekeys
+from fdl_addon.blender import bake, headsetup, rigmap, shapekeys
 from fdl_addon.engine.visemes import VISEME_NAMES, viseme_table
 
 MOUTH = ("2.2", "2.3", "2.4", "2.5", "2.6", "2.7", "2.8", "2.9", "8.1", "8.2", "8.3", "8.4", "6.1")
@@ -103,3 +106,31 @@ def test_o_and_u_are_rounded(posed, vowel):
     assert opening(vowel) > 0.3 * posed.fapu["MNS0"]
     forward = posed.point(vowel, "8.1")[2] - posed.point("rest", "8.1")[2]
     assert forward > 0.1 * posed.fapu["MNS0"]
+
+
+def test_suzannes_jaw_parts_her_lips_without_a_spike():
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.mesh.primitive_monkey_add()
+    mesh = bpy.context.active_object
+    headsetup.setup_head(mesh)
+    table = viseme_table()
+    lower_lip = {5: -300, 52: -300, 10: -255, 11: -255, 57: -255, 58: -255}
+    frames = [{}, {3: 300, **lower_lip}, {n + 1: v for n, v in enumerate(table[VISEME_NAMES.index("a")]) if v}]
+    bake.bake(stream_of(frames), mesh)
+    groups = rigmap.feature_point_groups(mesh)
+    mns = rigmap.compute_fapu(rigmap.feature_points(mesh, groups))["MNS0"]
+    edges = shapekeys.mesh_edges(mesh.data)
+    rest = evaluated_face_coords(mesh, 1)
+
+    def gap(co):
+        return (point_at(co, groups, "2.2") - point_at(co, groups, "2.3"))[1]
+
+    for frame, jaw in ((2, 300), (3, table[VISEME_NAMES.index("a"), 2])):
+        co = evaluated_face_coords(mesh, frame)
+        assert gap(co) - gap(rest) > 0.8 * jaw / 1024 * mns                # the lips part
+        # a spike is a vertex that moves further than all of its neighbours
+        moved = np.linalg.norm(co - rest, axis=1)
+        neighbours = np.zeros(len(moved))
+        np.maximum.at(neighbours, edges[:, 0], moved[edges[:, 1]])
+        np.maximum.at(neighbours, edges[:, 1], moved[edges[:, 0]])
+        assert (moved - neighbours).max() < 0.12 * moved.max(), frame
