@@ -1,6 +1,7 @@
 """Faces that read (real bpy): every viseme moves the mouth's feature points visibly away from every
 other one, f/v brings the lower lip up and back to the upper teeth, th puts the tongue tip between
-the teeth without it leaving the mouth or entering the lips, o and u are rounded; on Suzanne (whose
+the teeth without it leaving the mouth or entering the lips, an open mouth shows the teeth and tongue
+(no flap of lip across it), o and u are rounded; on Suzanne (whose
 skin closes her mouth, over a chin just below the lip) opening the jaw with the lip parts her lips
 without a spike."""
 
@@ -91,6 +92,22 @@ def test_th_puts_the_tongue_tip_between_the_teeth_and_keeps_it_in_the_mouth(pose
     assert tip[2] < min(lower[2], upper[2])                             # behind the lips
     assert posed.depth_in_skin("th", "tongue") < 0.02
     assert posed.depth_in_skin("rest", "tongue") < 0.02
+
+
+@pytest.mark.parametrize("vowel", ["a", "e", "o"])
+def test_an_open_mouth_shows_what_is_behind_the_lips(posed, vowel):
+    """Looking straight into the middle of the opening, the first thing seen is the teeth, the
+    tongue or the inside of the mouth: no flap of lip or skin hangs across it."""
+    me = posed.mesh.data
+    polys = [tuple(p.vertices) for p in me.polygons]
+    tree = BVHTree.FromPolygons([Vector(c) for c in posed.coords[vowel]], polys)
+    upper, lower = posed.point(vowel, "2.2"), posed.point(vowel, "2.3")
+    for x in (-0.15, 0.0, 0.15):
+        start = 0.5 * (upper + lower) + np.array([x * posed.fapu["MW0"], 0.0, posed.fapu["MW0"]])
+        hit, _, index, _ = tree.ray_cast(Vector(start), Vector((0.0, 0.0, -1.0)))
+        assert hit is not None
+        seen = me.materials[me.polygons[index].material_index].name.split(".")[-1]
+        assert seen in ("teeth", "tongue", "mouth"), (x, seen)
 
 
 @pytest.mark.parametrize("vowel", ["o", "u"])
