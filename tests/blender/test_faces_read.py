@@ -1,9 +1,9 @@
 """Faces that read (real bpy): every viseme moves the mouth's feature points visibly away from every
 other one, f/v brings the lower lip up and back to the upper teeth, th puts the tongue tip between
-the teeth without it leaving the mouth or entering the lips, an open mouth shows the teeth and tongue
-(no flap of lip across it), o and u are rounded; on Suzanne (whose
-skin closes her mouth, over a chin just below the lip) opening the jaw with the lip parts her lips
-without a spike."""
+the teeth without it leaving the mouth or entering the lips, tongueout puts it over the lower lip and
+not through it, an open mouth shows the teeth and tongue (no flap of lip across it), o and u are
+rounded; on Suzanne (whose skin closes her mouth, over a chin just below the lip) opening the jaw
+with the lip parts her lips without a spike."""
 
 import bpy
 import numpy as np
@@ -13,6 +13,7 @@ from mathutils.bvhtree import BVHTree
 from rigtools import evaluated_face_coords, open_rig, point_at, stream_of
 
 from fdl_addon.blender import bake, headsetup, rigmap, shapekeys
+from fdl_addon.engine.expressions import ExpressionDatabase
 from fdl_addon.engine.visemes import VISEME_NAMES, viseme_table
 
 MOUTH = ("2.2", "2.3", "2.4", "2.5", "2.6", "2.7", "2.8", "2.9", "8.1", "8.2", "8.3", "8.4", "6.1")
@@ -20,19 +21,20 @@ VISEMES = VISEME_NAMES[1:]
 
 
 class Posed:
-    """A head baked through rest and all 14 visemes: deformed positions per pose."""
+    """A head baked through rest, all 14 visemes and tongueout: deformed positions per pose."""
 
     def __init__(self, head: str):
         self.mesh, armature = open_rig(head)
         table = viseme_table()
-        frames = [{}] + [{n + 1: v for n, v in enumerate(table[i]) if v} for i in range(1, 15)]
+        rows = [table[i] for i in range(1, 15)] + [ExpressionDatabase.load().vector("tongueout")]
+        frames = [{}] + [{n + 1: v for n, v in enumerate(row) if v} for row in rows]
         report = bake.bake(stream_of(frames), self.mesh, armature)
         self.groups = rigmap.feature_point_groups(self.mesh)
         self.fapu = rigmap.compute_fapu(rigmap.feature_points(self.mesh, self.groups))
         label = shapekeys.components(self.mesh.data)
         self.part = {name: label == label[self.groups[fp][0][0]] for name, fp in (("skin", "2.1"), ("tongue", "6.1"))}
         self.coords = {pose: evaluated_face_coords(self.mesh, report.frame_start + i)
-                       for i, pose in enumerate(("rest", *VISEMES))}
+                       for i, pose in enumerate(("rest", *VISEMES, "tongueout"))}
 
     def point(self, pose: str, name: str) -> np.ndarray:
         return point_at(self.coords[pose], self.groups, name)
@@ -92,6 +94,14 @@ def test_th_puts_the_tongue_tip_between_the_teeth_and_keeps_it_in_the_mouth(pose
     assert tip[2] < min(lower[2], upper[2])                             # behind the lips
     assert posed.depth_in_skin("th", "tongue") < 0.02
     assert posed.depth_in_skin("rest", "tongue") < 0.02
+
+
+def test_tongueout_puts_the_tongue_out_over_the_lower_lip_and_not_through_it(posed):
+    tip, lower = posed.point("tongueout", "6.1"), posed.point("tongueout", "2.3")
+    teeth = shapekeys.components(posed.mesh.data)
+    front_teeth = posed.coords["tongueout"][(teeth == 1) | (teeth == 2)][:, 2].max()
+    assert tip[1] > lower[1] and tip[2] > front_teeth
+    assert posed.depth_in_skin("tongueout", "tongue") < 0.03
 
 
 @pytest.mark.parametrize("vowel", ["a", "e", "o"])
