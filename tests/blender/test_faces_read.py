@@ -1,9 +1,10 @@
 """Faces that read (real bpy): every viseme moves the mouth's feature points visibly away from every
-other one, f/v brings the lower lip up and back to the upper teeth, th puts the tongue tip between
-the teeth without it leaving the mouth or entering the lips, tongueout puts it over the lower lip and
-not through it, an open mouth shows the teeth and tongue (no flap of lip across it), o and u are
-rounded; on Suzanne (whose skin closes her mouth, over a chin just below the lip) opening the jaw
-with the lip parts her lips without a spike."""
+other one, and every expression the face's; worry, trust and disgust show their own signs; f/v
+brings the lower lip up and back to the upper teeth, th puts the tongue tip between the teeth without
+it leaving the mouth or entering the lips, tongueout puts it over the lower lip and not through it,
+an open mouth shows the teeth and tongue (no flap of lip across it), o and u are rounded; on Suzanne
+(whose skin closes her mouth, over a chin just below the lip) opening the jaw with the lip parts her
+lips without a spike."""
 
 import bpy
 import numpy as np
@@ -18,15 +19,16 @@ from fdl_addon.engine.visemes import VISEME_NAMES, viseme_table
 
 MOUTH = ("2.2", "2.3", "2.4", "2.5", "2.6", "2.7", "2.8", "2.9", "8.1", "8.2", "8.3", "8.4", "6.1")
 VISEMES = VISEME_NAMES[1:]
+EXPRESSIONS = tuple(n for n in ExpressionDatabase.load().names() if n != "neutral")
 
 
 class Posed:
-    """A head baked through rest, all 14 visemes and tongueout: deformed positions per pose."""
+    """A head baked through rest, all 14 visemes and the 11 expressions: deformed positions per pose."""
 
     def __init__(self, head: str):
         self.mesh, armature = open_rig(head)
-        table = viseme_table()
-        rows = [table[i] for i in range(1, 15)] + [ExpressionDatabase.load().vector("tongueout")]
+        table, db = viseme_table(), ExpressionDatabase.load()
+        rows = [table[i] for i in range(1, 15)] + [db.vector(e) for e in EXPRESSIONS]
         frames = [{}] + [{n + 1: v for n, v in enumerate(row) if v} for row in rows]
         report = bake.bake(stream_of(frames), self.mesh, armature)
         self.groups = rigmap.feature_point_groups(self.mesh)
@@ -34,7 +36,7 @@ class Posed:
         label = shapekeys.components(self.mesh.data)
         self.part = {name: label == label[self.groups[fp][0][0]] for name, fp in (("skin", "2.1"), ("tongue", "6.1"))}
         self.coords = {pose: evaluated_face_coords(self.mesh, report.frame_start + i)
-                       for i, pose in enumerate(("rest", *VISEMES, "tongueout"))}
+                       for i, pose in enumerate(("rest", *VISEMES, *EXPRESSIONS))}
 
     def point(self, pose: str, name: str) -> np.ndarray:
         return point_at(self.coords[pose], self.groups, name)
@@ -69,6 +71,33 @@ def test_every_viseme_moves_the_mouth_visibly_away_from_every_other(posed):
                   for i, a in enumerate(VISEMES) for b in VISEMES[i + 1:])
     # a tenth of the nose-to-mouth distance: a millimetre or two on a real face
     assert closest[0] > 0.1, closest
+
+
+def test_every_expression_moves_the_face_visibly_away_from_every_other(posed):
+    points = sorted(posed.groups)
+    assert len(EXPRESSIONS) == 11
+    shapes = {e: np.array([posed.point(e, n) for n in points]) for e in EXPRESSIONS}
+    closest = min((np.linalg.norm(shapes[a] - shapes[b], axis=1).max() / posed.fapu["ENS0"], a, b)
+                  for i, a in enumerate(EXPRESSIONS) for b in EXPRESSIONS[i + 1:])
+    assert closest[0] > 0.1, closest
+
+
+def test_worry_trust_and_disgust_show_their_own_signs(posed):
+    ens, mns = posed.fapu["ENS0"], posed.fapu["MNS0"]
+
+    def rise(pose, name):
+        return posed.point(pose, name)[1] - posed.point("rest", name)[1]
+
+    # worry: the inner ends of the brows go up, well above the outer ends; the corners turn down
+    for inner, outer, corner in (("4.1", "4.5", "8.3"), ("4.2", "4.6", "8.4")):
+        assert rise("worry", inner) > 0.1 * ens and rise("worry", inner) - rise("worry", outer) > 0.1 * ens
+        assert rise("worry", corner) < -0.1 * mns
+    # trust: a closed smile, corners up and out
+    assert rise("trust", "8.3") > 0.15 * mns and rise("trust", "8.4") > 0.15 * mns
+    assert posed.point("trust", "2.2")[1] - posed.point("trust", "2.3")[1] < 0.15 * mns
+    # disgust: the upper lip and the nose go up, the brows down
+    assert rise("disgust", "8.1") > 0.2 * mns and rise("disgust", "9.3") > 0.05 * ens
+    assert rise("disgust", "4.1") < -0.05 * ens and rise("disgust", "4.2") < -0.05 * ens
 
 
 def test_fv_tucks_the_lower_lip_up_and_back_under_the_upper_teeth(posed):
