@@ -6,10 +6,13 @@ a fraction of the head's own FAPU, so the same rules fit a round cartoon and a l
 * Lips use a lip coordinate system: along the mouth, smooth hat functions between the contour
   points (neighbouring points stay put, so superposed FAPs add up like linear interpolation);
   across, the inner contour (2.x) and outer contour (8.x) share the lip as a partition of unity, so
-  equal inner and outer values move a lip rigidly; behind the lip surface, weight fades out.
+  equal inner and outer values move a lip rigidly; behind the lip surface, weight fades out. Which
+  lip a vertex belongs to is told along the mesh near the mouth line (:func:`lip_sides`); below the
+  mouth the lips give way to the jaw, so the two never move the same skin twice.
 * Eyelids rotate about the eyeball centre (see :mod:`.shapekeys`), upper and lower lid split by the
   line through the eye corners, fading toward the brow; brows, cheeks, nose, ears, chin, tongue and
-  jaw have their own regions below.
+  jaw have their own regions below; :func:`relax` smooths a region that changes faster than a
+  coarse mesh has edges for.
 """
 
 from __future__ import annotations
