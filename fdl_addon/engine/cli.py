@@ -114,7 +114,14 @@ def _add_look_options(parser: argparse.ArgumentParser) -> None:
                             help=f"override FDL.{name} ({lo:g}..{hi:g})")
 
 
-def build_parser() -> argparse.ArgumentParser:
+#: The subcommands that live in their own packages: name, module, function that registers it.
+_OPTIONAL = (("align", ".lipsync.cli", "add_align_parser"), ("pursuit", ".interactive.cli", "add_pursuit_parser"),
+             ("batch", ".batch.cli", "add_batch_parser"))
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The command line; given the subcommand about to run, only that one of :data:`_OPTIONAL` is
+    imported (the others cost a short ``align`` call a tenth of its time)."""
     parser = OneLineParser(prog="python -m fdl_addon.engine",
                                      description="FDL facial animation engine: FDL scenes to MPEG-4 FAP files.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -129,9 +136,10 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("fap")
     info.add_argument("--json", action="store_true", help="print one JSON object")
     info.set_defaults(func=cmd_info)
-    for module, adder in ((".lipsync.cli", "add_align_parser"), (".interactive.cli", "add_pursuit_parser"),
-                          (".batch.cli", "add_batch_parser")):
-        _add_optional(sub, module, adder)
+    chosen = command in {name for name, _, _ in _OPTIONAL}
+    for name, module, adder in _OPTIONAL:
+        if not chosen or name == command:
+            _add_optional(sub, module, adder)
     return parser
 
 
@@ -152,7 +160,8 @@ def _warn_line(message, category, filename, lineno, file=None, line=None):
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    words = sys.argv[1:] if argv is None else argv
+    parser = build_parser(words[0] if words else None)
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:                    # --help, or a one-line usage error

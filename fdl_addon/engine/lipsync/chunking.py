@@ -56,6 +56,17 @@ class Activity:
         return len(speech) > 0 and speech[-1] - speech[0] + 1 > len(speech)
 
 
+def percentile(values: np.ndarray, q: float) -> float:
+    """``np.percentile(values, q)`` (linear interpolation) by partial sorting: numpy's own imports
+    its masked-array package on first use, a twentieth of a short line's alignment."""
+    values = np.asarray(values, dtype=np.float64).ravel()
+    at = q / 100.0 * (len(values) - 1)
+    lo = int(np.floor(at))
+    hi = min(lo + 1, len(values) - 1)
+    part = np.partition(values, (lo, hi))
+    return float(part[lo] + (at - lo) * (part[hi] - part[lo]))
+
+
 def frame_energy(samples: np.ndarray, n: int) -> np.ndarray:
     """Mean square of each run of ``n`` samples (the tail that does not fill one is dropped),
     computed block by block in float64."""
@@ -76,8 +87,8 @@ def activity(samples: np.ndarray, rate: int) -> Activity:
         return Activity(np.full(1, -120.0), np.zeros(1, dtype=bool))
     energy = frame_energy(samples, n)
     level = 10.0 * np.log10(np.maximum(energy, 1e-12))
-    floor = max(float(np.percentile(level, 5)), -90.0)
-    peak = float(np.percentile(level, 98))
+    floor = max(percentile(level, 5), -90.0)
+    peak = percentile(level, 98)
     threshold = max(floor + 0.3 * (peak - floor), peak - 40.0)
     speech = level > threshold
     speech = _close_gaps(speech, int(MIN_PAUSE / FRAME))

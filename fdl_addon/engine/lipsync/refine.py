@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .chunking import percentile
 from .timeline import SIL, Phone
 
 HOP = 0.002                  # seconds between envelope points
@@ -121,7 +122,7 @@ def evidence(samples: np.ndarray, rate: int) -> np.ndarray:
     tilted[0] = 0.0
     np.subtract(samples[1:], PRE_EMPHASIS * samples[:-1], out=tilted[1:])
     tilted = _smoothed(envelope(tilted, rate))
-    return np.maximum(full - np.percentile(full, 5), tilted - np.percentile(tilted, 5))
+    return np.maximum(full - percentile(full, 5), tilted - percentile(tilted, 5))
 
 
 def _offset(level: np.ndarray, peak: int, hi: int, threshold: float) -> int | None:
@@ -155,8 +156,8 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         return list(phones)
     level = evidence(samples, rate)
     n = len(level)
-    quiet_floor = float(np.percentile(level, 5))
-    noisy = float(np.percentile(level, 98)) - quiet_floor < NOISY_RANGE
+    quiet_floor = percentile(level, 5)
+    noisy = percentile(level, 98) - quiet_floor < NOISY_RANGE
     duration = phones[-1].end
 
     def index(t: float) -> int:
@@ -186,7 +187,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         pa, pb = last_peak(wa), first_peak(wb)
         if not pa < pb:
             return None
-        floor = float(np.percentile(level[pa:pb + 1], FLOOR_PERCENTILE))
+        floor = percentile(level[pa:pb + 1], FLOOR_PERCENTILE)
         off = _offset(level, pa, pb, threshold(pa, floor))
         on = _onset(level, pa, pb, threshold(pb, floor))
         if off is None or on is None or floor > quiet_floor + RISE_DB:
@@ -207,7 +208,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     # before the first word and after the last, the pause reaches the recording's ends
     peak = first_peak(words[0])
     if 0 < peak < n:
-        floor = float(np.percentile(level[:max(peak, 1)], FLOOR_PERCENTILE))
+        floor = percentile(level[:max(peak, 1)], FLOOR_PERCENTILE)
         at = _onset(level, 0, peak, threshold(peak, floor))
         if at is not None and at > 0:
             words[0] = _with_edges(words[0], start=time(at))
@@ -224,7 +225,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     last = words[-1][-1]
     peak = last_peak(words[-1])
     if peak < n - 1:
-        floor = float(np.percentile(level[peak:], FLOOR_PERCENTILE))
+        floor = percentile(level[peak:], FLOOR_PERCENTILE)
         at = _offset(level, peak, n, threshold(peak, floor))
         if at is not None and last.phoneme in STOPS:
             at = _released(level, at, n, floor)
