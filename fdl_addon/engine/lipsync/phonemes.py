@@ -8,8 +8,11 @@ map onto the same 39 (+ silence). Choices where the standard leaves room:
 - HH has no mouth shape of its own: it takes the viseme of the following vowel (the lips are
   already shaping it), or of the previous phone before a consonant or pause, and it gets almost no
   dominance in coarticulation.
-- AH has no stress marks in PocketSphinx's dictionary, so duration decides: 90 ms or longer is the
-  open STRUT vowel ("a"), shorter is a reduced schwa ("e", half dominance).
+- AH is the open STRUT vowel ("a") where the CMU dictionary stresses it ("cut", "enough") and a
+  reduced schwa ("e", half dominance) where it does not ("the", "sofa"): PocketSphinx's dictionary
+  has no stress marks, so they are looked up for the word and pronunciation aligned
+  (:func:`.pronounce.ah_stress`). Where that is unknown (a guessed word, an imported timing without
+  words) duration decides: 90 ms or longer is open, shorter a schwa.
 - NG is velar like K/G ("kg"); ER is r-coloured ("r"); W is rounded ("u"); Y is spread ("i");
   AE is open ("a"); AO is "o"; UH and UW are "u".
 """
@@ -18,6 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .pronounce import ah_stress
 from .timeline import SIL, Phone
 
 #: Monophthong (and consonant) -> MPEG-4 viseme number.
@@ -55,29 +59,47 @@ class Segment:
         return 0.5 * (self.start + self.end)
 
 
-def _base_viseme(phone: Phone) -> int | None:
+def _base_viseme(phone: Phone, stressed: bool | None = None) -> int | None:
     if phone.phoneme == "HH":
         return None
     if phone.phoneme in DIPHTHONGS:
         return DIPHTHONGS[phone.phoneme][0]
-    if phone.phoneme == "AH" and phone.end - phone.start < SCHWA_MAX:
+    if phone.phoneme == "AH" and not (phone.end - phone.start >= SCHWA_MAX if stressed is None else stressed):
         return 11
     return VISEME_OF.get(phone.phoneme, 0)
+
+
+def _ah_stress(phones: list[Phone] | tuple[Phone, ...]) -> dict[int, bool]:
+    """Index of each AH in ``phones`` -> whether it is stressed, where the dictionary knows."""
+    out: dict[int, bool] = {}
+    i = 0
+    while i < len(phones):
+        j = i + 1
+        while j < len(phones) and phones[j].word_index == phones[i].word_index and phones[j].word == phones[i].word:
+            j += 1
+        said = tuple(p.phoneme for p in phones[i:j])
+        if phones[i].word and phones[i].word_index >= 0 and "AH" in said:
+            stress = ah_stress(phones[i].word, said)
+            if stress is not None:
+                out.update(zip((k for k in range(i, j) if phones[k].phoneme == "AH"), stress, strict=True))
+        i = j
+    return out
 
 
 def viseme_segments(phones: list[Phone] | tuple[Phone, ...]) -> list[Segment]:
     """Viseme segments of an aligned phoneme timeline (diphthongs split, HH resolved)."""
     segments: list[Segment] = []
+    stress = _ah_stress(phones)
     for i, p in enumerate(phones):
         if p.phoneme in DIPHTHONGS:
             first, second = DIPHTHONGS[p.phoneme]
             cut = p.start + DIPHTHONG_SPLIT * (p.end - p.start)
             segments += [Segment(p.start, cut, first, p.phoneme), Segment(cut, p.end, second, p.phoneme)]
             continue
-        viseme = _base_viseme(p)
+        viseme = _base_viseme(p, stress.get(i))
         strength = 1.0
         if viseme is None:                                     # HH
-            nxt = _base_viseme(phones[i + 1]) if i + 1 < len(phones) else None
+            nxt = _base_viseme(phones[i + 1], stress.get(i + 1)) if i + 1 < len(phones) else None
             prev = segments[-1].viseme if segments else 0
             viseme = nxt if nxt in VOWEL_VISEMES else prev
             strength = 0.05

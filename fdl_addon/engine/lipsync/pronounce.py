@@ -139,6 +139,26 @@ def lexicon() -> Lexicon:
     return Lexicon(_dictionary_path())
 
 
+@lru_cache(maxsize=1)
+def _stress_lexicon() -> Lexicon:
+    """Pronunciations with stress marks on AH of the words that have a stressed AH (data/SOURCES.md)."""
+    return Lexicon(Path(__file__).with_name("data") / "ah_stress.txt")
+
+
+def ah_stress(word: str, phones: tuple[str, ...]) -> tuple[bool, ...] | None:
+    """Whether each AH of ``word`` said as ``phones`` (no stress marks) is stressed, by the CMU
+    dictionary's stress marks; None when that is not known (a word or a pronunciation the
+    dictionary lacks)."""
+    word = word.lower()
+    listed = _stress_lexicon().get(word)
+    if listed is None:               # no stressed AH in any of its pronunciations, if it has any
+        return tuple(False for p in phones if p == "AH") if phones in (lexicon().get(word) or ()) else None
+    for marked in listed:
+        if tuple(p.rstrip("012") for p in marked) == phones:
+            return tuple(p != "AH0" for p in marked if p.startswith("AH"))
+    return None
+
+
 def in_dictionary(word: str) -> bool:
     return word in lexicon()
 

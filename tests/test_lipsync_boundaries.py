@@ -1,0 +1,92 @@
+"""Phone boundaries inside speech moved by PocketSphinx's offsets per manner pair, checked against
+hand labels of real speakers the offsets were not fitted on; AH's stress from the CMU dictionary."""
+
+import warnings
+
+import numpy as np
+import pytest
+from fdltest import SHARED
+
+from fdl_addon.engine.lipsync import Aligner
+from fdl_addon.engine.lipsync import boundaries as bounds
+from fdl_addon.engine.lipsync.audio import read_audio
+from fdl_addon.engine.lipsync.phonemes import viseme_segments
+from fdl_addon.engine.lipsync.pronounce import ah_stress
+from fdl_addon.engine.lipsync.timeline import SIL, Phone
+
+REAL = SHARED / "real-speech"
+#: Speakers of TIMIT dialect regions 3-4: the offsets were fitted on regions 1-2 only.
+HELD_OUT = ("dr3-falk0", "dr3-madc0", "dr4-falr0", "dr4-maeb0")
+NASALS, VOWELS = {"m", "n", "ng", "em", "en", "eng"}, {"aa", "ae", "ah", "ao", "aw", "ax", "ay", "eh", "er", "ey",
+                                                      "ih", "ix", "iy", "ow", "oy", "uh", "uw", "ux"}
+
+
+def word(text, *phones, start=0.0, step=0.05, index=0):
+    return [Phone(start + k * step, start + (k + 1) * step, p, text, index) for k, p in enumerate(phones)]
+
+
+def test_a_nasal_gives_way_to_the_vowel_earlier_and_pause_edges_stay():
+    phones = [Phone(0.0, 0.2, SIL)] + word("me", "M", "IY", start=0.2, step=0.1) + [Phone(0.4, 0.6, SIL)]
+    out = bounds.shift_boundaries(phones)
+    assert out[1].end == pytest.approx(0.3 - bounds.OFFSETS[("nasal", "vowel")])
+    assert out[2].start == out[1].end
+    assert (out[1].start, out[2].end) == (0.2, 0.4)          # the edges at the pauses are refine's
+    assert [p.phoneme for p in out] == [p.phoneme for p in phones]
+
+
+def test_no_phone_is_squeezed_below_the_shortest():
+    phones = word("no", "N", "OW", step=0.025)
+    out = bounds.shift_boundaries(phones)
+    assert out[0].end - out[0].start >= bounds.SHORTEST - 1e-9
+    assert out[0].end < phones[0].end                         # moved, as far as it may
+
+
+def _nasal_vowel_errors(alignment, labels) -> list[float]:
+    """|aligned - labelled| of every labelled nasal -> vowel boundary with an aligned nasal ->
+    vowel boundary within 50 ms."""
+    aligned = np.array([a.end for a, b in zip(alignment.phones, alignment.phones[1:], strict=False)
+                        if a.phoneme in ("M", "N", "NG") and bounds.MANNER.get(b.phoneme) == "vowel"])
+    errors = []
+    for (_, end, p), (_, _, q) in zip(labels, labels[1:], strict=False):
+        if p in NASALS and q in VOWELS and len(aligned):
+            nearest = float(np.min(np.abs(aligned - end)))
+            if nearest < 0.05:
+                errors.append(nearest)
+    return errors
+
+
+@pytest.mark.skipif(not REAL.is_dir(), reason="needs ../shared/real-speech")
+def test_nasal_vowel_boundaries_of_held_out_speakers_come_closer_to_the_hand_labels(monkeypatch):
+    aligner = Aligner()
+    shifted, plain = [], []
+    for wav in sorted(p for p in REAL.glob("*.wav") if p.name.startswith(HELD_OUT))[::4]:
+        audio = read_audio(wav)
+        text = wav.with_suffix(".txt").read_text()
+        labels = [(int(a) / 16000, int(b) / 16000, p) for a, b, p in
+                  (line.split() for line in wav.with_suffix(".phn").read_text().splitlines() if line.strip())]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            shifted += _nasal_vowel_errors(aligner.align(audio, text), labels)
+            with monkeypatch.context() as m:
+                m.setattr(bounds, "OFFSETS", {})
+                plain += _nasal_vowel_errors(aligner.align(audio, text), labels)
+    assert len(shifted) >= 10 and len(plain) >= 10
+    assert np.mean(shifted) < 0.85 * np.mean(plain)           # at least 15 % closer on average
+
+
+def test_ah_stress_comes_from_the_dictionary():
+    assert ah_stress("enough", ("IH", "N", "AH", "F")) == (True,)
+    assert ah_stress("the", ("DH", "AH")) == (False,)          # its first pronunciation, unstressed
+    assert ah_stress("Government", ("G", "AH", "V", "ER", "M", "AH", "N", "T")) == (True, False)
+    assert ah_stress("sofa", ("S", "OW", "F", "AH")) == (False,)   # no stressed AH in any pronunciation
+    assert ah_stress("cut", ("K", "AA", "T")) is None           # not a pronunciation it has
+    assert ah_stress("blorptastic", ("B", "L", "AO", "R", "P", "T", "AE", "S", "T", "IH", "K")) is None
+
+
+def test_a_stressed_ah_opens_the_mouth_and_an_unstressed_one_stays_a_schwa_whatever_their_length():
+    cut = word("cut", "K", "AH", "T", step=0.04)
+    the = word("the", "DH", "AH", start=0.2, step=0.15, index=1)
+    visemes = [s.viseme for s in viseme_segments(cut + the)]
+    assert visemes[1] == 10 and visemes[4] == 11
+    no_words = [Phone(0, 0.04, "AH"), Phone(0.04, 0.2, "AH")]      # an imported timing: length decides
+    assert [s.viseme for s in viseme_segments(no_words)] == [11, 10]
