@@ -1,5 +1,6 @@
 """Phone boundaries inside speech moved by PocketSphinx's offsets per manner pair, checked against
-hand labels of real speakers the offsets were not fitted on; AH's stress from the CMU dictionary."""
+hand labels of real speakers the offsets were not fitted on; AH's stress from the CMU dictionary
+and the syllabic l."""
 
 import warnings
 
@@ -90,3 +91,11 @@ def test_a_stressed_ah_opens_the_mouth_and_an_unstressed_one_stays_a_schwa_whate
     assert visemes[1] == 10 and visemes[4] == 11
     no_words = [Phone(0, 0.04, "AH"), Phone(0.04, 0.2, "AH")]      # an imported timing: length decides
     assert [s.viseme for s in viseme_segments(no_words)] == [11, 10]
+
+
+def test_an_unstressed_ah_before_a_final_l_is_a_syllabic_l():
+    table = word("table", "T", "EY", "B", "AH", "L")
+    visemes = [s.viseme for s in viseme_segments(table)]
+    assert visemes[-2] == visemes[-1] == 8
+    love = word("love", "L", "AH", "V")                        # stressed, and no final L
+    assert [s.viseme for s in viseme_segments(love)][1] == 10

@@ -12,7 +12,8 @@ map onto the same 39 (+ silence). Choices where the standard leaves room:
   reduced schwa ("e", half dominance) where it does not ("the", "sofa"): PocketSphinx's dictionary
   has no stress marks, so they are looked up for the word and pronunciation aligned
   (:func:`.pronounce.ah_stress`). Where that is unknown (a guessed word, an imported timing without
-  words) duration decides: 90 ms or longer is open, shorter a schwa.
+  words) duration decides: 90 ms or longer is open, shorter a schwa. An unstressed AH before the L
+  that ends a word ("table", "final") is said as a syllabic l: it takes the L's viseme.
 - NG is velar like K/G ("kg"); ER is r-coloured ("r"); W is rounded ("u"); Y is spread ("i");
   AE is open ("a"); AO is "o"; UH and UW are "u".
 """
@@ -86,6 +87,13 @@ def _ah_stress(phones: list[Phone] | tuple[Phone, ...]) -> dict[int, bool]:
     return out
 
 
+def _syllabic_l(phones: list[Phone] | tuple[Phone, ...], i: int) -> bool:
+    """Whether phone ``i`` (an AH) is followed by the L that ends its word."""
+    if i + 1 >= len(phones) or phones[i + 1].phoneme != "L" or phones[i + 1].word_index != phones[i].word_index:
+        return False
+    return i + 2 >= len(phones) or phones[i + 2].word_index != phones[i].word_index
+
+
 def viseme_segments(phones: list[Phone] | tuple[Phone, ...]) -> list[Segment]:
     """Viseme segments of an aligned phoneme timeline (diphthongs split, HH resolved)."""
     segments: list[Segment] = []
@@ -95,6 +103,9 @@ def viseme_segments(phones: list[Phone] | tuple[Phone, ...]) -> list[Segment]:
             first, second = DIPHTHONGS[p.phoneme]
             cut = p.start + DIPHTHONG_SPLIT * (p.end - p.start)
             segments += [Segment(p.start, cut, first, p.phoneme), Segment(cut, p.end, second, p.phoneme)]
+            continue
+        if p.phoneme == "AH" and stress.get(i) is False and _syllabic_l(phones, i):
+            segments.append(Segment(p.start, p.end, VISEME_OF["L"], p.phoneme))
             continue
         viseme = _base_viseme(p, stress.get(i))
         strength = 1.0
