@@ -1,5 +1,5 @@
-"""Phone boundaries inside speech moved by PocketSphinx's offsets per manner pair, checked against
-hand labels of real speakers the offsets were not fitted on; AH's stress from the CMU dictionary
+"""Phone boundaries inside speech moved onto the change of sound and by PocketSphinx's offsets per
+manner pair, checked against hand labels of real speakers they were not fitted on; AH's stress from the CMU dictionary
 and the syllabic l."""
 
 import warnings
@@ -26,9 +26,22 @@ def word(text, *phones, start=0.0, step=0.05, index=0):
     return [Phone(start + k * step, start + (k + 1) * step, p, text, index) for k, p in enumerate(phones)]
 
 
-def test_a_nasal_gives_way_to_the_vowel_earlier_and_pause_edges_stay():
+def test_a_boundary_moves_onto_the_change_of_sound():
+    rate = 16000
+    t = np.arange(int(0.4 * rate)) / rate
+    vowel = sum(np.sin(2 * np.pi * 120 * k * t) / k for k in range(1, 30))
+    hiss = np.random.default_rng(0).normal(0, 0.3, len(t))
+    samples = np.where(t < 0.2, vowel, hiss).astype(np.float32)          # "ah" then "s" at 0.2 s
+    for said in (0.19, 0.21):                                             # PocketSphinx's 10 ms off
+        phones = word("us", "AH", "S", step=said)[:1] + [Phone(said, 0.4, "S", "us", 0)]
+        out = bounds.place_boundaries(phones, samples, rate)
+        assert abs(out[0].end - 0.2) <= 0.005
+        assert out[1].start == out[0].end and (out[0].start, out[1].end) == (0.0, 0.4)
+
+
+def test_pause_edges_stay_and_the_offsets_move_by_manner():
     phones = [Phone(0.0, 0.2, SIL)] + word("me", "M", "IY", start=0.2, step=0.1) + [Phone(0.4, 0.6, SIL)]
-    out = bounds.shift_boundaries(phones)
+    out = bounds.place_boundaries(phones, np.zeros(9600, np.float32), 16000)   # no sound: offsets only
     assert out[1].end == pytest.approx(0.3 - bounds.OFFSETS[("nasal", "vowel")])
     assert out[2].start == out[1].end
     assert (out[1].start, out[2].end) == (0.2, 0.4)          # the edges at the pauses are refine's
@@ -37,7 +50,7 @@ def test_a_nasal_gives_way_to_the_vowel_earlier_and_pause_edges_stay():
 
 def test_no_phone_is_squeezed_below_the_shortest():
     phones = word("no", "N", "OW", step=0.025)
-    out = bounds.shift_boundaries(phones)
+    out = bounds.place_boundaries(phones, np.zeros(800, np.float32), 16000)
     assert out[0].end - out[0].start >= bounds.SHORTEST - 1e-9
     assert out[0].end < phones[0].end                         # moved, as far as it may
 
@@ -58,6 +71,7 @@ def _nasal_vowel_errors(alignment, labels) -> list[float]:
 
 @pytest.mark.skipif(not REAL.is_dir(), reason="needs ../shared/real-speech")
 def test_nasal_vowel_boundaries_of_held_out_speakers_come_closer_to_the_hand_labels(monkeypatch):
+    """Against the same alignment with neither step of :mod:`.boundaries`."""
     aligner = Aligner()
     shifted, plain = [], []
     for wav in sorted(p for p in REAL.glob("*.wav") if p.name.startswith(HELD_OUT))[::4]:
@@ -70,6 +84,7 @@ def test_nasal_vowel_boundaries_of_held_out_speakers_come_closer_to_the_hand_lab
             shifted += _nasal_vowel_errors(aligner.align(audio, text), labels)
             with monkeypatch.context() as m:
                 m.setattr(bounds, "OFFSETS", {})
+                m.setattr(bounds, "REACH", 0.0)
                 plain += _nasal_vowel_errors(aligner.align(audio, text), labels)
     assert len(shifted) >= 10 and len(plain) >= 10
     assert np.mean(shifted) < 0.85 * np.mean(plain)           # at least 15 % closer on average

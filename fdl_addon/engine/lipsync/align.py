@@ -2,8 +2,8 @@
 
 The recording is aligned block by block (:mod:`.longform`; a short one is a single block) with
 the two PocketSphinx passes of :mod:`.decoder`; the word edges at pauses are then sharpened
-with the signal's energy (:mod:`.refine`) and the boundaries inside speech moved by the model's
-known offsets (:mod:`.boundaries`).
+with the signal's energy (:mod:`.refine`) and the boundaries inside speech moved to where the
+sound changes (:mod:`.boundaries`).
 
 Every transcript word ends up in the result, in order: each grammar must pass through its words,
 a word the audio lacks gets squeezed to PocketSphinx's minimum (30 ms a phone), and where no path
@@ -23,7 +23,7 @@ import numpy as np
 from ..errors import AudioError
 from ..limits import MAX_SCENE_SECONDS, check_words
 from .audio import Audio, audio_of, duration, pcm_gain, read_audio
-from .boundaries import shift_boundaries
+from .boundaries import place_boundaries
 from .chunking import FRAME, MAX_CHUNK, Activity, activity
 from .decoder import BEAMS, MIN_PHONE_FRAMES, Token, decoder, start_recording, tokens_of
 from .longform import align_blocks
@@ -95,8 +95,8 @@ def align(audio: Audio, words: list[Word], text_path: str | os.PathLike | None =
         problems.append(f"{len(tokens) - pos} words found no speech")
         placed, start = _make_room(placed, duration, 0.012 * sum(len(t.phones) for t in tokens[pos:]))
         placed += [(ph, s, e, pos + k) for ph, s, e, k in _spread(tokens[pos:], start, duration, act)]
-    phones = shift_boundaries(refine_pause_edges(_timeline(placed, tokens, words, duration), audio.samples,
-                                                 audio.rate))
+    phones = refine_pause_edges(_timeline(placed, tokens, words, duration), audio.samples, audio.rate)
+    phones = place_boundaries(phones, audio.samples, audio.rate)
     problems += _mismatch(phones, act, scores, tokens)
     if problems:
         where = f"{text_path}: " if text_path else ""

@@ -1,16 +1,26 @@
-"""Moving PocketSphinx's phone boundaries inside speech to where people hear them.
+"""Moving PocketSphinx's phone boundaries inside speech to where the sound changes.
 
-PocketSphinx's acoustic model places some boundaries between two speech phones consistently off
-from hand labels, by the manner of articulation of the two phones: a nasal or a liquid runs about
-10 ms into the vowel after it, a vowel gives way to a fricative or a nasal about 5 ms early. The
-offsets below are the median signed errors (aligned - labelled) of the project's own alignments
-against the hand-labelled phones of TIMIT speakers of dialect regions 1-2, kept only for the pairs
-where both regions' speakers agree on the direction and the median is at least 3 ms; speakers of
-regions 3-4 were held out to check them (``bench/lipsync_real.py``). Boundaries next to a pause
-are left alone: :mod:`.refine` places those from the sound itself.
+PocketSphinx decides phones on 10 ms frames, and its acoustic model puts some boundaries
+consistently off from where people hear them (a nasal runs into the vowel after it). Two steps
+place each boundary between two speech phones more precisely:
+
+1. where the two phones differ in manner of articulation (vowel, stop, fricative, nasal,
+   approximant), the boundary moves to the largest spectral change within ``REACH`` of it: the
+   distance between the log band energies ``SPAN`` before and after each point, every ``HOP``.
+   PocketSphinx has found the right pair of phones; the change between them is sharp (a vowel's
+   formants start, frication stops), so the largest change nearby is their edge.
+2. what PocketSphinx still gets wrong the same way every time is then taken off: the median signed
+   error (aligned - labelled) after step 1, per manner pair, on the hand-labelled phones of TIMIT
+   speakers of dialect regions 1-2, kept where the speakers of both regions agree on the
+   direction and it is at least 3 ms.
+
+Speakers of regions 3-4 were held out to check both steps (``bench/lipsync_real.py``). Boundaries
+next to a pause are left alone: :mod:`.refine` places those from the sound's level.
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 from .timeline import SIL, Phone
 
@@ -23,18 +33,73 @@ _MANNERS = (("vowel", VOWELS), ("stop", STOPS), ("fricative", FRICATIVES), ("nas
             ("approximant", APPROXIMANTS))
 MANNER = {phone: name for name, phones in _MANNERS for phone in phones}
 
-#: (manner before, manner after) -> how late PocketSphinx puts their boundary (seconds).
-OFFSETS = {
-    ("nasal", "vowel"): 0.013, ("approximant", "vowel"): 0.009, ("vowel", "fricative"): -0.005,
-    ("vowel", "nasal"): -0.005, ("vowel", "approximant"): -0.006, ("stop", "approximant"): -0.007,
-    ("nasal", "stop"): 0.004, ("stop", "fricative"): 0.006,
-}
+REACH = 0.012                # a boundary moves at most this far to the spectral change (seconds)
+HOP = 0.002                  # points of the spectral change this far apart
+SPAN = 0.008                 # the change at a point compares the spectra this far before and after it
+WINDOW = 0.016               # spectrum window
+BANDS = 20                   # log-spaced bands from LOWEST_HZ to 8 kHz (or the Nyquist frequency)
+LOWEST_HZ = 125.0
 SHORTEST = 0.02              # no move leaves a phone shorter than this (seconds)
+BATCH = 512                  # boundaries whose spectra are computed at a time (bounded memory)
+
+#: (manner before, manner after) -> how late PocketSphinx still puts their boundary (seconds).
+OFFSETS = {("nasal", "vowel"): 0.005, ("stop", "approximant"): -0.0045, ("vowel", "approximant"): -0.003,
+           ("fricative", "stop"): 0.003}
 
 
-def shift_boundaries(phones: list[Phone]) -> list[Phone]:
-    """The timeline with each boundary between two speech phones moved by its manner pair's
-    offset (as far as both phones keep SHORTEST); pauses and their edges stay where they are."""
+def _band_edges(rate: int, win: int) -> np.ndarray:
+    top = min(8000.0, rate / 2)
+    bins = np.round(np.geomspace(LOWEST_HZ, top, BANDS + 1) * win / rate).astype(int)
+    return np.unique(np.clip(bins, 1, win // 2))
+
+
+def _changes(samples: np.ndarray, rate: int, times: np.ndarray) -> np.ndarray:
+    """For each time, the spectral change at the 2 * REACH / HOP + 1 points around it
+    (rows: times; columns: from REACH before to REACH after)."""
+    hop, win, span = round(HOP * rate), round(WINDOW * rate), round(SPAN / HOP)
+    reach = round(REACH / HOP)
+    offsets = np.arange(-reach - span, reach + span + 1) * hop - win // 2
+    edges = _band_edges(rate, win)
+    taper = np.hanning(win)
+    padded = np.concatenate([np.zeros(win + (reach + span) * hop), samples,
+                             np.zeros(win + (reach + span) * hop)]).astype(np.float64)
+    pad = win + (reach + span) * hop
+    out = np.empty((len(times), 2 * reach + 1))
+    for k in range(0, len(times), BATCH):
+        centres = np.round(times[k:k + BATCH] * rate).astype(int) + pad
+        starts = centres[:, None] + offsets[None, :]
+        frames = padded[starts[:, :, None] + np.arange(win)] * taper
+        power = np.abs(np.fft.rfft(frames, axis=2)[:, :, :edges[-1] + 1]) ** 2
+        level = 10.0 * np.log10(np.add.reduceat(power, edges[:-1], axis=2) + 1e-10)
+        out[k:k + BATCH] = np.linalg.norm(level[:, 2 * span:] - level[:, :-2 * span], axis=2)
+    return out
+
+
+def _snapped(phones: list[Phone], samples: np.ndarray, rate: int) -> list[Phone]:
+    """Step 1: boundaries between phones of different manners on the largest spectral change."""
+    out = list(phones)
+    at = [i for i in range(len(out) - 1) if SIL not in (out[i].phoneme, out[i + 1].phoneme)
+          and MANNER.get(out[i].phoneme) != MANNER.get(out[i + 1].phoneme)]
+    if not at or len(samples) == 0:
+        return out
+    change = _changes(samples, rate, np.array([out[i].end for i in at]))
+    reach = round(REACH / HOP)
+    steps = np.arange(-reach, reach + 1) * HOP
+    for row, i in enumerate(at):
+        a, b = out[i], out[i + 1]
+        candidates = a.end + steps
+        allowed = (candidates >= a.start + SHORTEST) & (candidates <= b.end - SHORTEST)
+        if not allowed.any() or np.ptp(change[row][allowed]) < 1e-6:      # nothing changes there
+            continue
+        t = round(float(candidates[np.flatnonzero(allowed)[np.argmax(change[row][allowed])]]), 4)
+        out[i] = Phone(a.start, t, a.phoneme, a.word, a.word_index)
+        out[i + 1] = Phone(t, b.end, b.phoneme, b.word, b.word_index)
+    return out
+
+
+def _shifted(phones: list[Phone]) -> list[Phone]:
+    """Step 2: each boundary between two speech phones moved by its manner pair's offset (as far
+    as both phones keep SHORTEST)."""
     out = list(phones)
     for i in range(len(out) - 1):
         a, b = out[i], out[i + 1]
@@ -50,3 +115,9 @@ def shift_boundaries(phones: list[Phone]) -> list[Phone]:
         out[i] = Phone(a.start, round(t, 4), a.phoneme, a.word, a.word_index)
         out[i + 1] = Phone(round(t, 4), b.end, b.phoneme, b.word, b.word_index)
     return out
+
+
+def place_boundaries(phones: list[Phone], samples: np.ndarray, rate: int) -> list[Phone]:
+    """The timeline with its boundaries inside speech moved (see the module doc); pauses and
+    their edges stay where they are."""
+    return _shifted(_snapped(phones, samples, rate))
