@@ -16,7 +16,7 @@ count. Two checks then guard each boundary between blocks:
   block's last words) or one token late (leaving its first word to the previous block), though
   these entries are less likely than the usual one. If the sound says so, the previous block is
   aligned again with those words fewer or more -- provided its own end check agrees -- and the
-  block is aligned again from the corrected token.
+  block keeps what it found from the corrected token (else it is aligned again from the usual one).
 
 So a wrong count costs at most a word or two near one boundary and cannot push the rest of the
 recording out of step. PocketSphinx's silence model can also swallow seconds of speech *inside*
@@ -267,7 +267,7 @@ class _Aligner:
         if shift and self._redo(previous, previous.used + shift):
             block.pos = pos + shift
             block.placed_from, block.scores_from = len(self.placed), len(self.scores)
-            window = tokens[block.pos:pos + len(window)]
+            return result[1]                # its phones count from the entry: the corrected token
         result = _decode(window, block.pcm, least, block.a, self.act, self.rate, block.ends)
         return None if result is None else result[1]
 
