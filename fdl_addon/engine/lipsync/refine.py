@@ -11,8 +11,10 @@ pause never gets back down to the floor:
 - a word's offset is the first point after the loudest part of its last phone where the evidence
   stays below half-way (in dB, ``EDGE_SHARE``) from the pause's floor to that loudest level for
   ``HOLD`` -- less than half-way in a noisy recording (``NOISY_EDGE_SHARE``; see below), where the
-  weak end of a word is closer to the noise than to its peak; an onset mirrors it. A word ending
-  in a stop ends after the burst that may follow its silent closure (``BURST``).
+  weak end of a word is closer to the noise than to its peak, and more than half-way for the last
+  word of a clean recording (``LAST_EDGE_SHARE``), whose end trails off in a long weak decay
+  (final lengthening, a breath); an onset mirrors it. A word ending in a stop ends after the
+  burst that may follow its silent closure (``BURST``).
 - between two words the stretch from offset to onset is a pause only where it gets down to the
   recording's floor and lasts ``SHORT_GAP`` where PocketSphinx put a pause, else ``MIN_GAP`` --
   ``CLOSURE_GAP`` next to a stop, whose closure is as silent as a pause (TIMIT closures: median
@@ -39,6 +41,7 @@ WINDOW = 0.006               # RMS window
 RISE_DB = 6.0                # quiet = at least this far below ...
 EDGE_SHARE = 0.5             # ... and this share of the way (in dB) from the pause's floor to the phone's peak
 NOISY_EDGE_SHARE = 0.4       # ... in a noisy recording, where a word's weak end sinks into the noise
+LAST_EDGE_SHARE = 0.6        # ... for the end of the last word of a clean recording, which trails off
 FLOOR_PERCENTILE = 10        # the pause's floor: this percentile of the level between the two peaks
 HOLD = 0.03                  # the level stays quiet this long from an offset / before an onset
 SMOOTH = 5                   # envelope points averaged (10 ms at HOP)
@@ -180,9 +183,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     def first_peak(word: list[Phone]) -> int:
         return peak_in(word[0].start, min(word[-1].end, max(word[0].end, word[0].start + REACH)))
 
-    share = NOISY_EDGE_SHARE if noisy else EDGE_SHARE
-
-    def threshold(peak: int, floor: float) -> float:
+    def threshold(peak: int, floor: float, share: float = NOISY_EDGE_SHARE if noisy else EDGE_SHARE) -> float:
         return floor + max(RISE_DB, share * (level[peak] - floor))
 
     def _pause_between(wa: list[Phone], wb: list[Phone]) -> tuple[float, float] | None:
@@ -230,7 +231,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     peak = last_peak(words[-1])
     if peak < n - 1:
         floor = percentile(level[peak:], FLOOR_PERCENTILE)
-        at = _offset(level, peak, n, threshold(peak, floor))
+        at = _offset(level, peak, n, threshold(peak, floor, NOISY_EDGE_SHARE if noisy else LAST_EDGE_SHARE))
         if at is not None and last.phoneme in STOPS:
             at = _released(level, at, n, floor)
         if at is not None:
