@@ -49,8 +49,8 @@ OFFSETS = {("nasal", "vowel"): 0.005, ("stop", "approximant"): -0.0045, ("vowel"
 
 def _band_edges(rate: int, win: int) -> np.ndarray:
     top = min(8000.0, rate / 2)
-    bins = np.round(np.geomspace(LOWEST_HZ, top, BANDS + 1) * win / rate).astype(int)
-    return np.unique(np.clip(bins, 1, win // 2))
+    bins = np.clip(np.round(np.geomspace(LOWEST_HZ, top, BANDS + 1) * win / rate).astype(int), 1, win // 2)
+    return bins[np.concatenate([[True], np.diff(bins) > 0])]        # (np.unique: 20 ms to import on first use)
 
 
 def _changes(samples: np.ndarray, rate: int, times: np.ndarray) -> np.ndarray:

@@ -65,8 +65,10 @@ def _base_viseme(phone: Phone, stressed: bool | None = None) -> int | None:
         return None
     if phone.phoneme in DIPHTHONGS:
         return DIPHTHONGS[phone.phoneme][0]
-    if phone.phoneme == "AH" and not (phone.end - phone.start >= SCHWA_MAX if stressed is None else stressed):
-        return 11
+    if phone.phoneme == "AH":
+        opens = phone.end - phone.start >= SCHWA_MAX if stressed is None else stressed
+        if not opens:
+            return 11
     return VISEME_OF.get(phone.phoneme, 0)
 
 
