@@ -1,6 +1,6 @@
 """Phone boundaries inside speech moved onto the change of sound and by PocketSphinx's offsets per
 manner pair, checked against hand labels of real speakers they were not fitted on; AH's stress from the CMU dictionary
-and the syllabic l."""
+and the syllabic l; the percentile the pause edges use."""
 
 import warnings
 
@@ -11,6 +11,7 @@ from fdltest import SHARED
 from fdl_addon.engine.lipsync import Aligner
 from fdl_addon.engine.lipsync import boundaries as bounds
 from fdl_addon.engine.lipsync.audio import read_audio
+from fdl_addon.engine.lipsync.chunking import percentile
 from fdl_addon.engine.lipsync.phonemes import viseme_segments
 from fdl_addon.engine.lipsync.pronounce import ah_stress
 from fdl_addon.engine.lipsync.timeline import SIL, Phone
@@ -114,3 +115,11 @@ def test_an_unstressed_ah_before_a_final_l_is_a_syllabic_l():
     assert visemes[-2] == visemes[-1] == 8
     love = word("love", "L", "AH", "V")                        # stressed, and no final L
     assert [s.viseme for s in viseme_segments(love)][1] == 10
+
+
+def test_the_levels_percentile_is_numpys():
+    rng = np.random.default_rng(3)
+    for n in (1, 2, 7, 500):
+        values = rng.normal(-40, 12, n)
+        for q in (0, 5, 10, 50, 98, 100):
+            assert percentile(values, q) == pytest.approx(np.percentile(values, q), abs=1e-12)
