@@ -10,8 +10,11 @@ pause never gets back down to the floor:
 
 - a word's offset is the first point after the loudest part of its last phone where the evidence
   stays below half-way (in dB, ``EDGE_SHARE``) from the pause's floor to that loudest level for
-  ``HOLD``; an onset mirrors it. A word ending in a stop ends after the burst that may follow its
-  silent closure (``BURST``).
+  ``HOLD`` -- less than half-way in a noisy recording (``NOISY_EDGE_SHARE``; see below), where the
+  weak end of a word is closer to the noise than to its peak, and more than half-way for the last
+  word of a clean recording (``LAST_EDGE_SHARE``), whose end trails off in a long weak decay
+  (final lengthening, a breath); an onset mirrors it. A word ending in a stop ends after the
+  burst that may follow its silent closure (``BURST``).
 - between two words the stretch from offset to onset is a pause only where it gets down to the
   recording's floor and lasts ``SHORT_GAP`` where PocketSphinx put a pause, else ``MIN_GAP`` --
   ``CLOSURE_GAP`` next to a stop, whose closure is as silent as a pause (TIMIT closures: median
@@ -30,12 +33,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from .chunking import percentile
 from .timeline import SIL, Phone
 
 HOP = 0.002                  # seconds between envelope points
 WINDOW = 0.006               # RMS window
 RISE_DB = 6.0                # quiet = at least this far below ...
 EDGE_SHARE = 0.5             # ... and this share of the way (in dB) from the pause's floor to the phone's peak
+NOISY_EDGE_SHARE = 0.4       # ... in a noisy recording, where a word's weak end sinks into the noise
+LAST_EDGE_SHARE = 0.6        # ... for the end of the last word of a clean recording, which trails off
 FLOOR_PERCENTILE = 10        # the pause's floor: this percentile of the level between the two peaks
 HOLD = 0.03                  # the level stays quiet this long from an offset / before an onset
 SMOOTH = 5                   # envelope points averaged (10 ms at HOP)
@@ -121,7 +127,7 @@ def evidence(samples: np.ndarray, rate: int) -> np.ndarray:
     tilted[0] = 0.0
     np.subtract(samples[1:], PRE_EMPHASIS * samples[:-1], out=tilted[1:])
     tilted = _smoothed(envelope(tilted, rate))
-    return np.maximum(full - np.percentile(full, 5), tilted - np.percentile(tilted, 5))
+    return np.maximum(full - percentile(full, 5), tilted - percentile(tilted, 5))
 
 
 def _offset(level: np.ndarray, peak: int, hi: int, threshold: float) -> int | None:
@@ -155,8 +161,8 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         return list(phones)
     level = evidence(samples, rate)
     n = len(level)
-    quiet_floor = float(np.percentile(level, 5))
-    noisy = float(np.percentile(level, 98)) - quiet_floor < NOISY_RANGE
+    quiet_floor = percentile(level, 5)
+    noisy = percentile(level, 98) - quiet_floor < NOISY_RANGE
     duration = phones[-1].end
 
     def index(t: float) -> int:
@@ -177,8 +183,8 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     def first_peak(word: list[Phone]) -> int:
         return peak_in(word[0].start, min(word[-1].end, max(word[0].end, word[0].start + REACH)))
 
-    def threshold(peak: int, floor: float) -> float:
-        return floor + max(RISE_DB, EDGE_SHARE * (level[peak] - floor))
+    def threshold(peak: int, floor: float, share: float = NOISY_EDGE_SHARE if noisy else EDGE_SHARE) -> float:
+        return floor + max(RISE_DB, share * (level[peak] - floor))
 
     def _pause_between(wa: list[Phone], wb: list[Phone]) -> tuple[float, float] | None:
         """The pause between one word and the next, if the sound has one: (its start, its end)."""
@@ -186,7 +192,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         pa, pb = last_peak(wa), first_peak(wb)
         if not pa < pb:
             return None
-        floor = float(np.percentile(level[pa:pb + 1], FLOOR_PERCENTILE))
+        floor = percentile(level[pa:pb + 1], FLOOR_PERCENTILE)
         off = _offset(level, pa, pb, threshold(pa, floor))
         on = _onset(level, pa, pb, threshold(pb, floor))
         if off is None or on is None or floor > quiet_floor + RISE_DB:
@@ -207,7 +213,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     # before the first word and after the last, the pause reaches the recording's ends
     peak = first_peak(words[0])
     if 0 < peak < n:
-        floor = float(np.percentile(level[:max(peak, 1)], FLOOR_PERCENTILE))
+        floor = percentile(level[:max(peak, 1)], FLOOR_PERCENTILE)
         at = _onset(level, 0, peak, threshold(peak, floor))
         if at is not None and at > 0:
             words[0] = _with_edges(words[0], start=time(at))
@@ -224,8 +230,8 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     last = words[-1][-1]
     peak = last_peak(words[-1])
     if peak < n - 1:
-        floor = float(np.percentile(level[peak:], FLOOR_PERCENTILE))
-        at = _offset(level, peak, n, threshold(peak, floor))
+        floor = percentile(level[peak:], FLOOR_PERCENTILE)
+        at = _offset(level, peak, n, threshold(peak, floor, NOISY_EDGE_SHARE if noisy else LAST_EDGE_SHARE))
         if at is not None and last.phoneme in STOPS:
             at = _released(level, at, n, floor)
         if at is not None:
