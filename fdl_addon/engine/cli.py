@@ -120,11 +120,15 @@ _OPTIONAL = (("align", ".lipsync.cli", "add_align_parser"), ("pursuit", ".intera
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
-    """The command line; given the subcommand about to run, only that one of :data:`_OPTIONAL` is
-    imported (the others cost a short ``align`` call a tenth of its time)."""
+    """The command line; given one of :data:`_OPTIONAL` as the subcommand about to run, only that one
+    is built (the others, and ``run``'s look options, cost a short ``align`` call a tenth of its time)."""
     parser = OneLineParser(prog="python -m fdl_addon.engine",
                                      description="FDL facial animation engine: FDL scenes to MPEG-4 FAP files.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    optional = {name: (module, adder) for name, module, adder in _OPTIONAL}
+    if command in optional:
+        _add_optional(sub, *optional[command])
+        return parser
     run = sub.add_parser("run", help="render an FDL scene to a .fap file")
     run.add_argument("fdl", help="the main FDL file")
     run.add_argument("-o", "--output", help="output .fap (default: the FDL's output field, beside the FDL)")
@@ -136,10 +140,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     info.add_argument("fap")
     info.add_argument("--json", action="store_true", help="print one JSON object")
     info.set_defaults(func=cmd_info)
-    chosen = command in {name for name, _, _ in _OPTIONAL}
-    for name, module, adder in _OPTIONAL:
-        if not chosen or name == command:
-            _add_optional(sub, module, adder)
+    for module, adder in optional.values():
+        _add_optional(sub, module, adder)
     return parser
 
 

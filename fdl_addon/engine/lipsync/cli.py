@@ -35,8 +35,6 @@ def format_tsv(alignment: Alignment) -> str:
 
 def cmd_align(args) -> int:
     from .align import align_files
-    from .phonemes import viseme_segments
-    from .script import format_script, n_frames_for, viseme_entries
 
     outputs = [checks.output_file(args.phonemes, "--phonemes")]
     if args.visemes:
@@ -47,6 +45,9 @@ def cmd_align(args) -> int:
     tsv = format_tsv(alignment)
     script = None
     if args.visemes:
+        from .phonemes import viseme_segments
+        from .script import format_script, n_frames_for, viseme_entries
+
         total = n_frames_for(alignment.duration, args.fps)
         entries = viseme_entries(viseme_segments(alignment.phones), args.fps, total)
         script = format_script(entries, f"Viseme script of {Path(args.speech).name}: {total} frames at "
