@@ -64,11 +64,15 @@ def load_head(which: str, rig_dir: Path):
 def stage(scene, mesh, engine: str, size: int, samples: int) -> None:
     """Camera framing the face from brows to chin, lights and render settings."""
     fp = rigmap.feature_points(mesh)
-    brow = fp["4.3"][1] if "4.3" in fp else fp["3.5"][1] + 0.4 * (fp["3.5"][1] - fp["2.1"][1])
+    if "4.3" in fp:
+        brow = fp["4.3"][1]
+    else:                                  # no brow points (Suzanne): half a lid opening above the lid
+        brow = fp["3.1"][1] + 0.5 * (fp["3.1"][1] - fp["3.5"][1])
     face_height = brow - fp["2.1"][1]                  # chin to brow
-    # the face fills the frame (brows to chin, a margin around): the mouth is what is judged
-    frame_height = 1.6 * face_height
-    centre_z = fp["2.1"][1] + 0.52 * face_height
+    # the face fills the frame (brows to chin, a small margin around): the mouth is what is judged
+    # (and room below the chin for an open jaw)
+    frame_height = 1.35 * face_height
+    centre_z = fp["2.1"][1] + 0.45 * face_height
     cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
     scene.collection.objects.link(cam)
     cam.data.lens = 85

@@ -81,6 +81,7 @@ UPPER_INNER = ("2.5", "2.7", "2.2", "2.6", "2.4")
 LOWER_INNER = ("2.5", "2.9", "2.3", "2.8", "2.4")
 UPPER_OUTER = ("8.4", "8.6", "8.1", "8.5", "8.3")
 LOWER_OUTER = ("8.4", "8.8", "8.2", "8.7", "8.3")
+LIP_CONTOUR = tuple(dict.fromkeys(UPPER_INNER + LOWER_INNER + UPPER_OUTER + LOWER_OUTER))
 
 
 def lip_sides(face: Face, line: np.ndarray) -> np.ndarray:
@@ -191,7 +192,7 @@ class Mouth:
             w = np.where(t <= 1.0, 1.0, fall(self.beyond / reach, 1.0))
         if upper is not None:
             w = w * (self.upper == upper)
-        return w * self.behind * self._not_jaw()
+        return w * self.behind
 
     def _not_jaw(self):
         """1 above the mouth line; below it, the share of each vertex the jaw leaves to the lip."""
@@ -205,7 +206,8 @@ class Mouth:
         left = name in ("2.4", "8.3")
         sign = 1.0 if left else -1.0
         inner, outer = (p["2.4"], p["8.3"]) if left else (p["2.5"], p["8.4"])
-        mid = p.get("2.6" if left else "2.7", 0.5 * inner)
+        # without the mid points (2.6/2.7) the corner reaches to the middle: a smile curves the whole lip
+        mid = p.get("2.6" if left else "2.7", np.zeros(3))
         ax = co[:, 0] * sign
         a_mid, a_in = mid[0] * sign, inner[0] * sign
         a_out = max(outer[0] * sign, a_in + 1e-6)
@@ -218,17 +220,33 @@ class Mouth:
         share = np.maximum(smooth(self.t), smooth((ax - a_in) / (a_out - a_in)))
         if name.startswith("2."):
             share = 1.0 - share
-        return lateral * vertical * share * self.behind * self._not_jaw()
+        return lateral * vertical * share * self.behind
 
     def weight(self, name: str) -> np.ndarray:
         """Weight map of the lip FAPs moving feature point ``name``."""
         if name in ("2.4", "2.5", "8.3", "8.4"):
-            return self.corner(name)
+            return self._pinned(name, self.corner(name), smoothed=True)
         contour = "inner" if name.startswith("2.") else "outer"
         upper = name in UPPER_INNER or name in UPPER_OUTER
         names = {(True, "inner"): UPPER_INNER, (False, "inner"): LOWER_INNER,
                  (True, "outer"): UPPER_OUTER, (False, "outer"): LOWER_OUTER}[(upper, contour)]
-        return self._contour_hat(names, name) * self.profile(contour, upper)
+        return self._pinned(name, self._contour_hat(names, name) * self.profile(contour, upper), smoothed=False)
+
+    def _pinned(self, name: str, weight: np.ndarray, smoothed: bool) -> np.ndarray:
+        """A lip region that leaves every other lip contour point still, so each point moves exactly
+        as its own FAP asks (on a thin lip, as Suzanne's, the inner and outer regions overlap and
+        superposed FAPs added up on one point). A corner's region is then relaxed over a mesh too
+        coarse for it, with the contour points pinned: the vertices around the corner follow it
+        smoothly instead of leaving it alone to pull a V. A contour point's region stays as drawn,
+        so a lowered lip stays a U. Below the mouth the region gives way to the jaw."""
+        face = self.face
+        others = [face.members[n] for n in LIP_CONTOUR if n in face.points and n != name]
+        weight = weight.copy()
+        for idx in others:
+            weight[idx] = 0.0
+        if smoothed:
+            weight = relax(face, weight, np.unique(np.concatenate([face.members[name], *others])))
+        return weight * self._not_jaw()
 
     def whole_lip(self, upper: bool) -> np.ndarray:
         """A lip pushed forward as a whole, most in the middle, not at the corners."""
@@ -236,7 +254,7 @@ class Mouth:
         lo, hi = self.corner_x
         mid = 0.5 * (lo + hi)
         lateral = 1.0 - smooth(np.abs(x - mid) / (0.5 * (hi - lo)))
-        return lateral * self.profile("lip", upper)
+        return lateral * self.profile("lip", upper) * self._not_jaw()
 
 
 # -- brows, eyes, cheeks, nose, ears, chin, tongue, jaw ---------------------------------------------------
@@ -371,15 +389,16 @@ def tongue_weight(face: Face, tip: bool) -> np.ndarray:
     return smooth(u) * middle * part
 
 
-def relax(face: Face, weight: np.ndarray, anchor: str, apart: np.ndarray | None = None,
+def relax(face: Face, weight: np.ndarray, pinned: np.ndarray, apart: np.ndarray | None = None,
           limit: float = 0.2, rounds: int = 100) -> np.ndarray:
     """Spread a weight map over the mesh's edges until no vertex differs from the mean of its
     neighbours by more than ``limit`` of the map's peak. A region drawn in FAPU can change faster
     than a coarse mesh has edges for (Suzanne's snout is a few edges across its jaw line): there one
     vertex would turn with the jaw while its neighbour stays, a spike or a fold. A map already
     smooth on its mesh stays as it is. Edges between ``apart`` and the other vertices do not count
-    (the lips part instead of dragging each other along); the result is scaled so that feature
-    point ``anchor`` keeps its weight."""
+    (the lips part instead of dragging each other along). The vertices of ``pinned`` (indices: the
+    feature points) keep their weight, so they move exactly as designed while their neighbours
+    follow."""
     if face.edges is None or not len(face.edges):
         return weight
     a, b = face.edges[:, 0], face.edges[:, 1]
@@ -388,17 +407,17 @@ def relax(face: Face, weight: np.ndarray, anchor: str, apart: np.ndarray | None 
         a, b = a[keep], b[keep]
     n = len(weight)
     count = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
+    free = np.ones(n, bool)
+    free[pinned] = False
     w = weight.astype(float).copy()
     for _ in range(rounds):
         mean = (np.bincount(a, w[b], n) + np.bincount(b, w[a], n)) / np.maximum(count, 1)
         lap = np.where(count > 0, mean - w, 0.0)
-        steep = np.abs(lap) > limit * np.abs(w).max()
+        steep = (np.abs(lap) > limit * np.abs(w).max()) & free
         if not steep.any():
             break
         w[steep] += 0.5 * lap[steep]
-    idx = face.members[anchor]
-    before, after = weight[idx].mean(), w[idx].mean()
-    return w * (before / after) if abs(after) > 1e-9 else w
+    return w
 
 
 def jaw_weight(face: Face, pivot: np.ndarray) -> np.ndarray:
@@ -413,9 +432,13 @@ def jaw_weight(face: Face, pivot: np.ndarray) -> np.ndarray:
     ramp = max(lip[1] - chin[1], 0.2 * mns)
     # The upper edge of the jaw region climbs from below the lower lip toward the joint.
     back = np.clip((corner[2] - co[:, 2]) / max(corner[2] - pivot[2], 1e-6), 0.0, 1.0)
-    side = np.clip((np.abs(co[:, 0]) - abs(corner[0])) / (0.5 * mw), 0.0, 1.0)
+    # beside the corners over half the face's width (the mouth's, or the eyes' on a small mouth),
+    # so the cheeks beside a narrow mouth stretch instead of sliding down with the jaw
+    side = np.clip((np.abs(co[:, 0]) - abs(corner[0])) / (0.5 * max(mw, face.fapu["ES0"])), 0.0, 1.0)
     climb = np.maximum(back, side)
     top = lip[1] + (pivot[1] - 0.3 * mns - lip[1]) * climb
+    # and widens as it climbs: the skin between the jaw and the still cheek stretches over a band
+    ramp = ramp + 0.5 * (top - lip[1])
     w = smooth((top - co[:, 1]) / ramp) * smooth((co[:, 2] - pivot[2] + 0.1 * mw) / (0.6 * mw))
     w = w * fall(p["2.1"][1] - co[:, 1], 0.45 * mw)        # fading down the neck
     return w * face.part_of("2.1")

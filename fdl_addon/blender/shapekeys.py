@@ -229,7 +229,7 @@ def _jaw_share(obj, face, armature, bones, jaw: str, mouth) -> np.ndarray | None
     if "2.1" not in face.points:
         return None
     weight = regions.jaw_weight(face, jaw_pivot(obj, face, armature, bones))
-    return regions.relax(face, weight, "2.1", None if mouth is None else mouth.upper)
+    return regions.relax(face, weight, face.members["2.1"], None if mouth is None else mouth.upper)
 
 
 def _translation(face, weight, number, magnitude, sign=1.0):
