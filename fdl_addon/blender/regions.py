@@ -71,6 +71,14 @@ class Face:
     def has(self, *names) -> bool:
         return all(n in self.points for n in names)
 
+    def spacing(self, name: str) -> float:
+        """Mean length of the mesh's edges at feature point ``name`` (0 without edges)."""
+        if self.edges is None or not len(self.edges):
+            return 0.0
+        at = np.isin(self.edges, self.members[name]).any(axis=1)
+        e = self.edges[at]
+        return float(np.linalg.norm(self.co[e[:, 0]] - self.co[e[:, 1]], axis=1).mean()) if len(e) else 0.0
+
     def part_of(self, name: str) -> np.ndarray:
         """Mask of the connected part holding feature point ``name``."""
         return self.part == self.part[self.members[name][0]]
@@ -162,7 +170,8 @@ class Mouth:
         lower_reach = 0.6 * mns if self.jaw is not None else min(0.6 * mns, 0.9 * below_chin)
         self.skin_reach = (min(0.45 * mns, 0.85 * above_nose), lower_reach)
         self.behind = fall(self.depth - 0.12 * mw, 0.25 * mw) * skin
-        self.corner_fade = 0.3 * mw
+        # beyond the corner the region fades over at least two of the mesh's edges there
+        self.corner_fade = max(0.3 * mw, 2.0 * max(face.spacing(n) for n in ("8.3", "8.4")))
 
     def _contour_hat(self, names, name):
         """Along-the-mouth weight of one contour point: 1 there, 0 at its neighbours. A head without
@@ -201,11 +210,16 @@ class Mouth:
     def corner(self, name: str) -> np.ndarray:
         """A lip corner: both lips near it and the skin beyond it. The inner corner (2.4/2.5) and
         the outer corner (8.3/8.4) split this region between them (inner at the lip margin, outer
-        across the lips and beyond the corner), so equal values move the corner rigidly."""
+        across the lips and beyond the corner), so equal values move the corner rigidly. On a mesh
+        too coarse for it the region is relaxed before it is split, with the lip contour points
+        pinned (the corner's two at the whole region, the others at none): the vertices around the
+        corner follow it smoothly instead of leaving it alone to pull a V, and each point still
+        moves exactly as its own FAP asks."""
         p, co = self.face.points, self.face.co
         left = name in ("2.4", "8.3")
         sign = 1.0 if left else -1.0
-        inner, outer = (p["2.4"], p["8.3"]) if left else (p["2.5"], p["8.4"])
+        inner_name, outer_name = ("2.4", "8.3") if left else ("2.5", "8.4")
+        inner, outer = p[inner_name], p[outer_name]
         # without the mid points (2.6/2.7) the corner reaches to the middle: a smile curves the whole lip
         mid = p.get("2.6" if left else "2.7", np.zeros(3))
         ax = co[:, 0] * sign
@@ -216,37 +230,37 @@ class Mouth:
         reach = np.where(self.upper, self.skin_reach[0], self.skin_reach[1])
         across = np.where(self.t <= 1.0, 1.0, fall(self.beyond / reach, 1.0))
         around = fall(np.abs(co[:, 1] - outer[1]), 0.45 * self.face.fapu["MNS0"])
-        vertical = np.where(ax < a_in, across, around)
+        # between the inner and the outer corner the lips' ends go with it whole (on a coarse mesh
+        # the lip's last vertices lie there, a lip's height away from the corner)
+        vertical = np.where(ax < a_in, across, np.where(ax <= a_out, np.maximum(across, around), around))
+        region = self._pinned((inner_name, outer_name), lateral * vertical * self.behind)
+        region = relax(self.face, region, self._contour_vertices(), limit=0.1)
         share = np.maximum(smooth(self.t), smooth((ax - a_in) / (a_out - a_in)))
         if name.startswith("2."):
             share = 1.0 - share
-        return lateral * vertical * share * self.behind
+        return region * share
 
     def weight(self, name: str) -> np.ndarray:
         """Weight map of the lip FAPs moving feature point ``name``."""
         if name in ("2.4", "2.5", "8.3", "8.4"):
-            return self._pinned(name, self.corner(name), smoothed=True)
+            return self.corner(name)
         contour = "inner" if name.startswith("2.") else "outer"
         upper = name in UPPER_INNER or name in UPPER_OUTER
         names = {(True, "inner"): UPPER_INNER, (False, "inner"): LOWER_INNER,
                  (True, "outer"): UPPER_OUTER, (False, "outer"): LOWER_OUTER}[(upper, contour)]
-        return self._pinned(name, self._contour_hat(names, name) * self.profile(contour, upper), smoothed=False)
+        return self._pinned((name,), self._contour_hat(names, name) * self.profile(contour, upper)) * self._not_jaw()
 
-    def _pinned(self, name: str, weight: np.ndarray, smoothed: bool) -> np.ndarray:
-        """A lip region that leaves every other lip contour point still, so each point moves exactly
-        as its own FAP asks (on a thin lip, as Suzanne's, the inner and outer regions overlap and
-        superposed FAPs added up on one point). A corner's region is then relaxed over a mesh too
-        coarse for it, with the contour points pinned: the vertices around the corner follow it
-        smoothly instead of leaving it alone to pull a V. A contour point's region stays as drawn,
-        so a lowered lip stays a U. Below the mouth the region gives way to the jaw."""
-        face = self.face
-        others = [face.members[n] for n in LIP_CONTOUR if n in face.points and n != name]
+    def _pinned(self, names, weight: np.ndarray) -> np.ndarray:
+        """``weight`` with every lip contour point but ``names`` still: on a thin lip (Suzanne's) the
+        inner and outer regions overlap, and superposed FAPs added up on one point."""
         weight = weight.copy()
-        for idx in others:
-            weight[idx] = 0.0
-        if smoothed:
-            weight = relax(face, weight, np.unique(np.concatenate([face.members[name], *others])))
-        return weight * self._not_jaw()
+        for n in LIP_CONTOUR:
+            if n in self.face.points and n not in names:
+                weight[self.face.members[n]] = 0.0
+        return weight
+
+    def _contour_vertices(self) -> np.ndarray:
+        return np.unique(np.concatenate([self.face.members[n] for n in LIP_CONTOUR if n in self.face.points]))
 
     def whole_lip(self, upper: bool) -> np.ndarray:
         """A lip pushed forward as a whole, most in the middle, not at the corners."""
