@@ -148,6 +148,7 @@ class Mouth:
         skin = face.part_of("2.2")
         self.corner_x = (p["2.5"][0], p["2.4"][0])
         self.t, self.beyond, self.depth = np.zeros(len(co)), np.zeros(len(co)), np.zeros(len(co))
+        self.share = np.zeros(len(co))                  # the outer contour's share across the lip
         for upper, outer_names in ((True, UPPER_OUTER), (False, LOWER_OUTER)):
             sel = self.upper == upper
             outer = sorted((p[n] for n in outer_names if n in p), key=lambda v: v[0])
@@ -157,6 +158,15 @@ class Mouth:
             hx = np.maximum(np.interp(co[sel, 0], ox, height), 0.05 * mns)
             hh = np.abs(h[sel])
             self.t[sel] = hh / hx
+            # a closed slit's inner contour lies off the mouth line (by half the slit): the inner and
+            # outer contour share the lip from where each of their points lies, so that each point
+            # is wholly its own FAP's
+            at = sorted((p[n] for n in (UPPER_INNER if upper else LOWER_INNER) if n in p), key=lambda v: v[0])
+            at_x = np.array([v[0] for v in at])
+            off_line = np.abs(np.array([v[1] for v in at]) - np.interp(at_x, ix, [v[1] for v in inner]))
+            at_t = off_line / np.maximum(np.interp(at_x, ox, height), 0.05 * mns)
+            t0 = np.clip(np.interp(co[sel, 0], at_x, at_t), 0.0, 0.9)
+            self.share[sel] = np.clip((self.t[sel] - t0) / (1.0 - t0), 0.0, None)
             self.beyond[sel] = np.maximum(hh - hx, 0.0)
             outer_z = [v[2] for v in outer]
             # a closed mouth's inner contour may lie in a crease deep behind the lips' fronts: depth
@@ -192,10 +202,10 @@ class Mouth:
         """Across-lip weight for the inner or outer contour on one lip (None: both lips)."""
         t = self.t
         if contour == "inner":
-            w = 1.0 - smooth(t)
+            w = 1.0 - smooth(self.share)
         elif contour == "outer":
             reach = np.where(self.upper, self.skin_reach[0], self.skin_reach[1])
-            w = np.where(t <= 1.0, smooth(t), fall(self.beyond / reach, 1.0))
+            w = np.where(t <= 1.0, smooth(self.share), fall(self.beyond / reach, 1.0))
         else:                                                  # the whole lip
             reach = np.where(self.upper, self.skin_reach[0], self.skin_reach[1])
             w = np.where(t <= 1.0, 1.0, fall(self.beyond / reach, 1.0))
@@ -235,7 +245,7 @@ class Mouth:
         vertical = np.where(ax < a_in, across, np.where(ax <= a_out, np.maximum(across, around), around))
         region = self._pinned((inner_name, outer_name), lateral * vertical * self.behind)
         region = relax(self.face, region, self._contour_vertices(), limit=0.1)
-        share = np.maximum(smooth(self.t), smooth((ax - a_in) / (a_out - a_in)))
+        share = np.maximum(smooth(self.share), smooth((ax - a_in) / (a_out - a_in)))
         if name.startswith("2."):
             share = 1.0 - share
         return region * share
@@ -248,7 +258,8 @@ class Mouth:
         upper = name in UPPER_INNER or name in UPPER_OUTER
         names = {(True, "inner"): UPPER_INNER, (False, "inner"): LOWER_INNER,
                  (True, "outer"): UPPER_OUTER, (False, "outer"): LOWER_OUTER}[(upper, contour)]
-        return self._pinned((name,), self._contour_hat(names, name) * self.profile(contour, upper)) * self._not_jaw()
+        weight = self._pinned((name,), self._contour_hat(names, name) * self.profile(contour, upper))
+        return level_peaks(self.face, weight, self._contour_vertices(), self.upper) * self._not_jaw()
 
     def _pinned(self, names, weight: np.ndarray) -> np.ndarray:
         """``weight`` with every lip contour point but ``names`` still: on a thin lip (Suzanne's) the
@@ -432,6 +443,28 @@ def relax(face: Face, weight: np.ndarray, pinned: np.ndarray, apart: np.ndarray 
             break
         w[steep] += 0.5 * lap[steep]
     return w
+
+
+def level_peaks(face: Face, weight: np.ndarray, pinned: np.ndarray, apart: np.ndarray | None = None) -> np.ndarray:
+    """Lower every vertex that outweighs all its neighbours (but ``pinned`` ones) to the heaviest of
+    them: on a coarse mesh a region drawn in FAPU can catch one vertex alone (a wall of Suzanne's
+    closed mouth slit beside a corner), which then moves as a spike. Plateaus and slopes stay as
+    they are. Edges between ``apart`` and the other vertices do not count, as in :func:`relax`."""
+    if face.edges is None or not len(face.edges):
+        return weight
+    a, b = face.edges[:, 0], face.edges[:, 1]
+    if apart is not None:
+        keep = apart[a] == apart[b]
+        a, b = a[keep], b[keep]
+    n = len(weight)
+    heaviest = np.full(n, -np.inf)
+    np.maximum.at(heaviest, a, weight[b])
+    np.maximum.at(heaviest, b, weight[a])
+    peak = (weight > heaviest) & np.isfinite(heaviest)
+    peak[pinned] = False
+    out = weight.copy()
+    out[peak] = heaviest[peak]
+    return out
 
 
 def jaw_weight(face: Face, pivot: np.ndarray) -> np.ndarray:

@@ -240,7 +240,7 @@ def test_a_cavityless_jaw_parts_the_lips_without_a_spike(cavityless_posed):
         np.maximum.at(neighbours, edges[:, 1], moved[edges[:, 0]])
         spikes.append((moved - neighbours).max() / moved.max())
     assert min(parted) > 0.8, (head, parted)                           # the lips part
-    assert max(spikes) < 0.12 or head == "suzanne subdivided", (head, spikes)
+    assert max(spikes) < 0.12, (head, spikes)
 
 
 def test_a_cavityless_chin_goes_no_lower_than_the_lip(cavityless_posed):
