@@ -2,9 +2,10 @@
 other one, and every expression the face's; worry, trust and disgust show their own signs; f/v
 brings the lower lip up and back to the upper teeth, th puts the tongue tip between the teeth without
 it leaving the mouth or entering the lips, tongueout puts it over the lower lip and not through it,
-an open mouth shows the teeth and tongue (no flap of lip across it), o and u are rounded; on Suzanne
-(whose skin closes her mouth, over a chin just below the lip) opening the jaw with the lip parts her
-lips without a spike."""
+an open mouth shows the teeth and tongue (no flap of lip across it), o and u are rounded; on heads
+without a mouth cavity (Suzanne, whose skin closes her mouth over a chin just below the lip, and
+Suzanne subdivided) opening the jaw parts the lips without a spike and without the chin dropping
+below the lip, and the skin around a lip corner follows a smile."""
 
 import bpy
 import numpy as np
