@@ -94,13 +94,11 @@ LONG = HeadSpec(
     nose_root=(0.0, 0.2, 0.84), nose_tip=(0.0, -0.38, 1.08), nose_r=(0.075, 0.1),
     wing_c=(0.085, -0.4, 0.97), wing_r=0.075,
     mouth_y=-0.8, mouth_z=0.86, mouth_w=0.25, lip_h=(0.05, 0.065), lip_d=0.1, lip_bend=0.9,
-    # teeth and tongue close behind the lips, the jaw joint low (the chin swings down more than
-    # back): a narrow mouth's tongue thrust (in mouth widths) is short
-    cavity_c=(0.0, -0.82, 0.44), cavity_r=(0.24, 0.17, 0.3),
+    cavity_c=(0.0, -0.82, 0.34), cavity_r=(0.24, 0.17, 0.3),
     ear_c=(0.71, 0.12, -0.08), ear_r=(0.08, 0.3, 0.17), ear_tilt=0.2,
     neck_top=(0.0, -0.8, -0.25), neck_bottom=(0.0, -2.2, -0.3), neck_r=0.34,
     hairline=0.95,
-    jaw_pivot=(0.0, -0.35, -0.3), skull_base=(0.0, -0.6, -0.35),
+    jaw_pivot=(0.0, -0.15, -0.22), skull_base=(0.0, -0.6, -0.35),
     colours={"skin": (0.55, 0.33, 0.22), "hair": (0.12, 0.09, 0.07), "iris": (0.35, 0.25, 0.1)},
 )
 

@@ -487,7 +487,7 @@ def jaw_weight(face: Face, pivot: np.ndarray) -> np.ndarray:
     side = np.clip((np.abs(co[:, 0]) - abs(corner[0])) / (0.5 * max(mw, face.fapu["ES0"])), 0.0, 1.0)
     climb = np.maximum(back, side)
     top = lip[1] + (pivot[1] - 0.3 * mns - lip[1]) * climb
-    # and widens as it climbs: the skin between the jaw and the still cheek stretches over a band
+    # and widens as it climbs: the skin between the jaw and the still face stretches over a band
     ramp = ramp + 0.5 * (top - lip[1])
     w = smooth((top - co[:, 1]) / ramp) * smooth((co[:, 2] - pivot[2] + 0.1 * mw) / (0.6 * mw))
     w = w * fall(p["2.1"][1] - co[:, 1], 0.45 * mw)        # fading down the neck

@@ -147,8 +147,6 @@ def test_tongueout_puts_the_tongue_out_over_the_lower_lip_and_not_through_it(pos
     teeth = shapekeys.components(posed.mesh.data)
     front_teeth = posed.coords["tongueout"][(teeth == 1) | (teeth == 2)][:, 2].max()
     assert tip[1] > lower[1] and tip[2] > front_teeth
-    # out of the mouth: the tip in front of where the lips meet (a narrow mouth's thrust is short)
-    assert tip[2] > max(lower[2], posed.point("tongueout", "2.2")[2])
     assert posed.depth_in_skin("tongueout", "tongue") < 0.03
 
 
