@@ -66,8 +66,8 @@ def stage(scene, mesh, engine: str, size: int, samples: int) -> None:
     fp = rigmap.feature_points(mesh)
     if "4.3" in fp:
         brow = fp["4.3"][1]
-    else:                                  # no brow points (Suzanne): half a lid opening above the lid
-        brow = fp["3.1"][1] + 0.5 * (fp["3.1"][1] - fp["3.5"][1])
+    else:                                  # no brow points: half the eyes-to-nose distance above the eyes
+        brow = fp["3.5"][1] + 0.5 * rigmap.compute_fapu(fp)["ENS0"]
     face_height = brow - fp["2.1"][1]                  # chin to brow
     # the face fills the frame (brows to chin, a small margin around): the mouth is what is judged
     # (and room below the chin for an open jaw)
