@@ -227,7 +227,8 @@ class Mouth:
         too coarse for it the region is relaxed before it is split, with the lip contour points
         pinned (the corner's two at the whole region, the others at none): the vertices around the
         corner follow it smoothly instead of leaving it alone to pull a V, and each point still
-        moves exactly as its own FAP asks."""
+        moves exactly as its own FAP asks. Unlike the lips' middles it does not give way to the jaw:
+        a corner moves out and up, the jaw down, and the skin below the corner has to follow both."""
         p, co = self.face.points, self.face.co
         left = name in ("2.4", "8.3")
         sign = 1.0 if left else -1.0
