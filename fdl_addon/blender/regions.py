@@ -12,7 +12,10 @@ a fraction of the head's own FAPU, so the same rules fit a round cartoon and a l
 * Eyelids rotate about the eyeball centre (see :mod:`.shapekeys`), upper and lower lid split by the
   line through the eye corners, fading toward the brow; brows, cheeks, nose, ears, chin, tongue and
   jaw have their own regions below; :func:`relax` smooths a region that changes faster than a
-  coarse mesh has edges for.
+  coarse mesh has edges for, with the feature points pinned (they keep moving as their FAPs ask),
+  and :func:`level_peaks` flattens a region's lone single-vertex peaks.
+* Every lip region leaves the other lip contour points still, so superposed lip FAPs never add up
+  on one point (on a thin or closed lip, as Suzanne's, the inner and outer regions overlap).
 """
 
 from __future__ import annotations
@@ -71,6 +74,14 @@ class Face:
     def has(self, *names) -> bool:
         return all(n in self.points for n in names)
 
+    def spacing(self, name: str) -> float:
+        """Mean length of the mesh's edges at feature point ``name`` (0 without edges)."""
+        if self.edges is None or not len(self.edges):
+            return 0.0
+        at = np.isin(self.edges, self.members[name]).any(axis=1)
+        e = self.edges[at]
+        return float(np.linalg.norm(self.co[e[:, 0]] - self.co[e[:, 1]], axis=1).mean()) if len(e) else 0.0
+
     def part_of(self, name: str) -> np.ndarray:
         """Mask of the connected part holding feature point ``name``."""
         return self.part == self.part[self.members[name][0]]
@@ -81,6 +92,7 @@ UPPER_INNER = ("2.5", "2.7", "2.2", "2.6", "2.4")
 LOWER_INNER = ("2.5", "2.9", "2.3", "2.8", "2.4")
 UPPER_OUTER = ("8.4", "8.6", "8.1", "8.5", "8.3")
 LOWER_OUTER = ("8.4", "8.8", "8.2", "8.7", "8.3")
+LIP_CONTOUR = tuple(dict.fromkeys(UPPER_INNER + LOWER_INNER + UPPER_OUTER + LOWER_OUTER))
 
 
 def lip_sides(face: Face, line: np.ndarray) -> np.ndarray:
@@ -139,6 +151,7 @@ class Mouth:
         skin = face.part_of("2.2")
         self.corner_x = (p["2.5"][0], p["2.4"][0])
         self.t, self.beyond, self.depth = np.zeros(len(co)), np.zeros(len(co)), np.zeros(len(co))
+        self.share = np.zeros(len(co))                  # the outer contour's share across the lip
         for upper, outer_names in ((True, UPPER_OUTER), (False, LOWER_OUTER)):
             sel = self.upper == upper
             outer = sorted((p[n] for n in outer_names if n in p), key=lambda v: v[0])
@@ -148,6 +161,15 @@ class Mouth:
             hx = np.maximum(np.interp(co[sel, 0], ox, height), 0.05 * mns)
             hh = np.abs(h[sel])
             self.t[sel] = hh / hx
+            # a closed slit's inner contour lies off the mouth line (by half the slit): the inner and
+            # outer contour share the lip from where each of their points lies, so that each point
+            # is wholly its own FAP's
+            at = sorted((p[n] for n in (UPPER_INNER if upper else LOWER_INNER) if n in p), key=lambda v: v[0])
+            at_x = np.array([v[0] for v in at])
+            off_line = np.abs(np.array([v[1] for v in at]) - np.interp(at_x, ix, [v[1] for v in inner]))
+            at_t = off_line / np.maximum(np.interp(at_x, ox, height), 0.05 * mns)
+            t0 = np.clip(np.interp(co[sel, 0], at_x, at_t), 0.0, 0.9)
+            self.share[sel] = np.clip((self.t[sel] - t0) / (1.0 - t0), 0.0, None)
             self.beyond[sel] = np.maximum(hh - hx, 0.0)
             outer_z = [v[2] for v in outer]
             # a closed mouth's inner contour may lie in a crease deep behind the lips' fronts: depth
@@ -161,7 +183,8 @@ class Mouth:
         lower_reach = 0.6 * mns if self.jaw is not None else min(0.6 * mns, 0.9 * below_chin)
         self.skin_reach = (min(0.45 * mns, 0.85 * above_nose), lower_reach)
         self.behind = fall(self.depth - 0.12 * mw, 0.25 * mw) * skin
-        self.corner_fade = 0.3 * mw
+        # beyond the corner the region fades over at least two of the mesh's edges there
+        self.corner_fade = max(0.3 * mw, 2.0 * max(face.spacing(n) for n in ("8.3", "8.4")))
 
     def _contour_hat(self, names, name):
         """Along-the-mouth weight of one contour point: 1 there, 0 at its neighbours. A head without
@@ -182,16 +205,16 @@ class Mouth:
         """Across-lip weight for the inner or outer contour on one lip (None: both lips)."""
         t = self.t
         if contour == "inner":
-            w = 1.0 - smooth(t)
+            w = 1.0 - smooth(self.share)
         elif contour == "outer":
             reach = np.where(self.upper, self.skin_reach[0], self.skin_reach[1])
-            w = np.where(t <= 1.0, smooth(t), fall(self.beyond / reach, 1.0))
+            w = np.where(t <= 1.0, smooth(self.share), fall(self.beyond / reach, 1.0))
         else:                                                  # the whole lip
             reach = np.where(self.upper, self.skin_reach[0], self.skin_reach[1])
             w = np.where(t <= 1.0, 1.0, fall(self.beyond / reach, 1.0))
         if upper is not None:
             w = w * (self.upper == upper)
-        return w * self.behind * self._not_jaw()
+        return w * self.behind
 
     def _not_jaw(self):
         """1 above the mouth line; below it, the share of each vertex the jaw leaves to the lip."""
@@ -200,12 +223,19 @@ class Mouth:
     def corner(self, name: str) -> np.ndarray:
         """A lip corner: both lips near it and the skin beyond it. The inner corner (2.4/2.5) and
         the outer corner (8.3/8.4) split this region between them (inner at the lip margin, outer
-        across the lips and beyond the corner), so equal values move the corner rigidly."""
+        across the lips and beyond the corner), so equal values move the corner rigidly. On a mesh
+        too coarse for it the region is relaxed before it is split, with the lip contour points
+        pinned (the corner's two at the whole region, the others at none): the vertices around the
+        corner follow it smoothly instead of leaving it alone to pull a V, and each point still
+        moves exactly as its own FAP asks. Unlike the lips' middles it does not give way to the jaw:
+        a corner moves out and up, the jaw down, and the skin below the corner has to follow both."""
         p, co = self.face.points, self.face.co
         left = name in ("2.4", "8.3")
         sign = 1.0 if left else -1.0
-        inner, outer = (p["2.4"], p["8.3"]) if left else (p["2.5"], p["8.4"])
-        mid = p.get("2.6" if left else "2.7", 0.5 * inner)
+        inner_name, outer_name = ("2.4", "8.3") if left else ("2.5", "8.4")
+        inner, outer = p[inner_name], p[outer_name]
+        # without the mid points (2.6/2.7) the corner reaches to the middle: a smile curves the whole lip
+        mid = p.get("2.6" if left else "2.7", np.zeros(3))
         ax = co[:, 0] * sign
         a_mid, a_in = mid[0] * sign, inner[0] * sign
         a_out = max(outer[0] * sign, a_in + 1e-6)
@@ -214,11 +244,15 @@ class Mouth:
         reach = np.where(self.upper, self.skin_reach[0], self.skin_reach[1])
         across = np.where(self.t <= 1.0, 1.0, fall(self.beyond / reach, 1.0))
         around = fall(np.abs(co[:, 1] - outer[1]), 0.45 * self.face.fapu["MNS0"])
-        vertical = np.where(ax < a_in, across, around)
-        share = np.maximum(smooth(self.t), smooth((ax - a_in) / (a_out - a_in)))
+        # between the inner and the outer corner the lips' ends go with it whole (on a coarse mesh
+        # the lip's last vertices lie there, a lip's height away from the corner)
+        vertical = np.where(ax < a_in, across, np.where(ax <= a_out, np.maximum(across, around), around))
+        region = self._pinned((inner_name, outer_name), lateral * vertical * self.behind)
+        region = relax(self.face, region, self._contour_vertices(), limit=0.1)
+        share = np.maximum(smooth(self.share), smooth((ax - a_in) / (a_out - a_in)))
         if name.startswith("2."):
             share = 1.0 - share
-        return lateral * vertical * share * self.behind * self._not_jaw()
+        return region * share
 
     def weight(self, name: str) -> np.ndarray:
         """Weight map of the lip FAPs moving feature point ``name``."""
@@ -228,7 +262,20 @@ class Mouth:
         upper = name in UPPER_INNER or name in UPPER_OUTER
         names = {(True, "inner"): UPPER_INNER, (False, "inner"): LOWER_INNER,
                  (True, "outer"): UPPER_OUTER, (False, "outer"): LOWER_OUTER}[(upper, contour)]
-        return self._contour_hat(names, name) * self.profile(contour, upper)
+        weight = self._pinned((name,), self._contour_hat(names, name) * self.profile(contour, upper))
+        return level_peaks(self.face, weight, self._contour_vertices(), self.upper) * self._not_jaw()
+
+    def _pinned(self, names, weight: np.ndarray) -> np.ndarray:
+        """``weight`` with every lip contour point but ``names`` still: on a thin lip (Suzanne's) the
+        inner and outer regions overlap, and superposed FAPs added up on one point."""
+        weight = weight.copy()
+        for n in LIP_CONTOUR:
+            if n in self.face.points and n not in names:
+                weight[self.face.members[n]] = 0.0
+        return weight
+
+    def _contour_vertices(self) -> np.ndarray:
+        return np.unique(np.concatenate([self.face.members[n] for n in LIP_CONTOUR if n in self.face.points]))
 
     def whole_lip(self, upper: bool) -> np.ndarray:
         """A lip pushed forward as a whole, most in the middle, not at the corners."""
@@ -236,7 +283,7 @@ class Mouth:
         lo, hi = self.corner_x
         mid = 0.5 * (lo + hi)
         lateral = 1.0 - smooth(np.abs(x - mid) / (0.5 * (hi - lo)))
-        return lateral * self.profile("lip", upper)
+        return lateral * self.profile("lip", upper) * self._not_jaw()
 
 
 # -- brows, eyes, cheeks, nose, ears, chin, tongue, jaw ---------------------------------------------------
@@ -371,15 +418,16 @@ def tongue_weight(face: Face, tip: bool) -> np.ndarray:
     return smooth(u) * middle * part
 
 
-def relax(face: Face, weight: np.ndarray, anchor: str, apart: np.ndarray | None = None,
+def relax(face: Face, weight: np.ndarray, pinned: np.ndarray, apart: np.ndarray | None = None,
           limit: float = 0.2, rounds: int = 100) -> np.ndarray:
     """Spread a weight map over the mesh's edges until no vertex differs from the mean of its
     neighbours by more than ``limit`` of the map's peak. A region drawn in FAPU can change faster
     than a coarse mesh has edges for (Suzanne's snout is a few edges across its jaw line): there one
     vertex would turn with the jaw while its neighbour stays, a spike or a fold. A map already
     smooth on its mesh stays as it is. Edges between ``apart`` and the other vertices do not count
-    (the lips part instead of dragging each other along); the result is scaled so that feature
-    point ``anchor`` keeps its weight."""
+    (the lips part instead of dragging each other along). The vertices of ``pinned`` (indices: the
+    feature points) keep their weight, so they move exactly as designed while their neighbours
+    follow."""
     if face.edges is None or not len(face.edges):
         return weight
     a, b = face.edges[:, 0], face.edges[:, 1]
@@ -388,17 +436,39 @@ def relax(face: Face, weight: np.ndarray, anchor: str, apart: np.ndarray | None 
         a, b = a[keep], b[keep]
     n = len(weight)
     count = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
+    free = np.ones(n, bool)
+    free[pinned] = False
     w = weight.astype(float).copy()
     for _ in range(rounds):
         mean = (np.bincount(a, w[b], n) + np.bincount(b, w[a], n)) / np.maximum(count, 1)
         lap = np.where(count > 0, mean - w, 0.0)
-        steep = np.abs(lap) > limit * np.abs(w).max()
+        steep = (np.abs(lap) > limit * np.abs(w).max()) & free
         if not steep.any():
             break
         w[steep] += 0.5 * lap[steep]
-    idx = face.members[anchor]
-    before, after = weight[idx].mean(), w[idx].mean()
-    return w * (before / after) if abs(after) > 1e-9 else w
+    return w
+
+
+def level_peaks(face: Face, weight: np.ndarray, pinned: np.ndarray, apart: np.ndarray | None = None) -> np.ndarray:
+    """Lower every vertex that outweighs all its neighbours (but ``pinned`` ones) to the heaviest of
+    them: on a coarse mesh a region drawn in FAPU can catch one vertex alone (a wall of Suzanne's
+    closed mouth slit beside a corner), which then moves as a spike. Plateaus and slopes stay as
+    they are. Edges between ``apart`` and the other vertices do not count, as in :func:`relax`."""
+    if face.edges is None or not len(face.edges):
+        return weight
+    a, b = face.edges[:, 0], face.edges[:, 1]
+    if apart is not None:
+        keep = apart[a] == apart[b]
+        a, b = a[keep], b[keep]
+    n = len(weight)
+    heaviest = np.full(n, -np.inf)
+    np.maximum.at(heaviest, a, weight[b])
+    np.maximum.at(heaviest, b, weight[a])
+    peak = (weight > heaviest) & np.isfinite(heaviest)
+    peak[pinned] = False
+    out = weight.copy()
+    out[peak] = heaviest[peak]
+    return out
 
 
 def jaw_weight(face: Face, pivot: np.ndarray) -> np.ndarray:
@@ -413,9 +483,13 @@ def jaw_weight(face: Face, pivot: np.ndarray) -> np.ndarray:
     ramp = max(lip[1] - chin[1], 0.2 * mns)
     # The upper edge of the jaw region climbs from below the lower lip toward the joint.
     back = np.clip((corner[2] - co[:, 2]) / max(corner[2] - pivot[2], 1e-6), 0.0, 1.0)
-    side = np.clip((np.abs(co[:, 0]) - abs(corner[0])) / (0.5 * mw), 0.0, 1.0)
+    # beside the corners over half the face's width (the mouth's, or the eyes' on a small mouth),
+    # so the cheeks beside a narrow mouth stretch instead of sliding down with the jaw
+    side = np.clip((np.abs(co[:, 0]) - abs(corner[0])) / (0.5 * max(mw, face.fapu["ES0"])), 0.0, 1.0)
     climb = np.maximum(back, side)
     top = lip[1] + (pivot[1] - 0.3 * mns - lip[1]) * climb
+    # and widens as it climbs: the skin between the jaw and the still face stretches over a band
+    ramp = ramp + 0.5 * (top - lip[1])
     w = smooth((top - co[:, 1]) / ramp) * smooth((co[:, 2] - pivot[2] + 0.1 * mw) / (0.6 * mw))
     w = w * fall(p["2.1"][1] - co[:, 1], 0.45 * mw)        # fading down the neck
     return w * face.part_of("2.1")

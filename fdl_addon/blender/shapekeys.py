@@ -40,7 +40,7 @@ DESIGN = {
     19: (1024, 500), 20: (1024, 500), 21: (600, 300), 22: (600, 300),
     **{n: (900, None) for n in range(31, 37)}, 37: (600, None), 38: (600, None),
     39: (600, None), 40: (600, None), 41: (600, 0), 42: (600, 0),
-    43: (600, None), 44: (600, None), 45: (600, None), 46: (600, None),
+    43: (600, None), 44: (600, None), 45: (1000, None), 46: (600, None),
     **{n: (500, None) for n in range(61, 69)},
     3: (1024, 0), 14: (400, 0), 15: (400, None),
     **{n: (EYEBALL_AU, None) for n in (23, 24, 25, 26)},
@@ -229,7 +229,7 @@ def _jaw_share(obj, face, armature, bones, jaw: str, mouth) -> np.ndarray | None
     if "2.1" not in face.points:
         return None
     weight = regions.jaw_weight(face, jaw_pivot(obj, face, armature, bones))
-    return regions.relax(face, weight, "2.1", None if mouth is None else mouth.upper)
+    return regions.relax(face, weight, face.members["2.1"], None if mouth is None else mouth.upper)
 
 
 def _translation(face, weight, number, magnitude, sign=1.0):
