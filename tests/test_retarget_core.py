@@ -227,3 +227,15 @@ def test_frames_the_active_set_steps_leave_unsettled_finish_by_coordinate_descen
     for row, t in zip(w, targets, strict=True):
         _, cost = brute_force(m, t, upper)
         assert float(np.sum((m @ row - t) ** 2)) <= cost * (1 + 1e-3) + 1e-3
+
+
+def test_head_check_names_mouth_corners_that_lie_together():
+    from fdl_addon.retarget import propose
+
+    face = {"3.5": np.array([0.3, 0.4, 0.5]), "3.6": np.array([-0.3, 0.4, 0.5]),
+            "9.15": np.array([0.0, 0.0, 0.7]), "2.2": np.array([0.0, -0.2, 0.6]), "2.3": np.array([0.0, -0.22, 0.6]),
+            "2.1": np.array([0.0, -0.5, 0.6]), "8.3": np.array([0.25, -0.2, 0.5]), "8.4": np.array([-0.25, -0.2, 0.5])}
+    assert propose.check(face) == []
+    pinched = dict(face, **{"8.3": np.array([0.01, -0.2, 0.6]), "8.4": np.array([-0.01, -0.2, 0.6])})
+    (problem,) = propose.check(pinched)
+    assert "FP_8.3" in problem and "FP_8.4" in problem and "where the lips meet" in problem

@@ -117,7 +117,7 @@ def calibrate(mesh, armature, fmap: rigmap.FapMap, used: set[int] | None = None)
     absent = sorted(f"{n!r} ({c} {canon})" for n, (c, canon) in solved.items() if n not in key_blocks)
     if absent:
         raise RigError(f"rig {mesh.name!r} is missing shape key(s) {', '.join(absent)} named in its map's keysets")
-    if fmap.targets or not solved or all(p in points for pair in rigmap.FAPU_POINTS.values() for p in pair):
+    if fmap.targets or not solved or rigmap.FAPU_FEATURE_POINTS <= set(points):
         fapu = rigmap.compute_fapu(points, mesh.name)
     else:
         fapu = None                     # keys of a known convention and no feature points: the table alone

@@ -129,8 +129,7 @@ def setup_keyed_head(obj, armature=None, *, keep_marked: bool = True) -> SetupRe
     saved_groups = {name: _group_contents(obj, rigmap.FP_PREFIX + name) for name in existing}
     saved_map = obj.get(rigmap.MAP_PROP)
     points, report.missing = proposed_points(obj)
-    fapu_points = {q for pair in rigmap.FAPU_POINTS.values() for q in pair}
-    if not fapu_points <= set(points) | existing:
+    if not rigmap.FAPU_FEATURE_POINTS <= set(points) | existing:
         points = {}                    # without the FAPU there is nothing to measure in: the table alone
     try:
         for name, (idx, w) in sorted(points.items()):
@@ -175,6 +174,13 @@ def setup_head(obj, armature=None) -> tuple[SetupReport, object]:
     points, report.missing = propose.from_mesh(co, shapekeys.components(obj.data))
     chosen = {n: v for n, v in points.items() if n not in existing}
     report.kept = sorted(existing & set(points))
+    lacking = sorted(fp for fp in rigmap.FAPU_FEATURE_POINTS - existing - set(points))
+    if lacking:
+        why: dict[str, list[str]] = {}
+        for fp in lacking:
+            why.setdefault(report.missing.get(fp, "not found"), []).append(rigmap.FP_PREFIX + fp)
+        reasons = "; ".join(f"{', '.join(fps)}: {reason}" for reason, fps in why.items())
+        raise RigError(f"head {obj.name!r}: the FAPU need points that could not be proposed ({reasons})")
     positions = rigmap.feature_points(obj)
     positions.update(rigmap.average_points(co, chosen))
     problems = propose.check(positions)

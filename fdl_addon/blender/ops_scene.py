@@ -362,7 +362,7 @@ class FDL_OT_generate_shape_keys(FDLOperator, bpy.types.Operator):
         if reason:
             return reason
         head = head_of(context)
-        needed = {p for pair in rigmap.FAPU_POINTS.values() for p in pair}
+        needed = rigmap.FAPU_FEATURE_POINTS
         prefix = rigmap.FP_PREFIX
         marked = {g.name[len(prefix):] for g in head.vertex_groups if g.name.startswith(prefix)}
         missing = sorted(needed - marked, key=lambda s: tuple(int(x) for x in s.split(".")))

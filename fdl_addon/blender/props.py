@@ -56,7 +56,7 @@ def _fp_key(name: str):
 
 #: MPEG-4 feature points a head may mark: those FAPs move plus those the FAPU are measured from.
 FEATURE_POINTS = sorted({f.feature_point for f in FAPS if f.feature_point}
-                        | {p for pair in rigmap.FAPU_POINTS.values() for p in pair}, key=_fp_key)
+                        | rigmap.FAPU_FEATURE_POINTS, key=_fp_key)
 
 
 def _feature_point_items():

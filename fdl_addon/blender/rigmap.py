@@ -42,6 +42,7 @@ BONE_ROLES = {"head": ("head", "Head"), "jaw": ("jaw", "Jaw"),
 #: Feature points each FAPU needs.
 FAPU_POINTS = {"IRISD0": ("3.1", "3.3"), "ES0": ("3.5", "3.6"), "ENS0": ("3.5", "9.15"),
                "MNS0": ("9.15", "2.2"), "MW0": ("8.3", "8.4")}
+FAPU_FEATURE_POINTS = frozenset(p for pair in FAPU_POINTS.values() for p in pair)
 
 
 class RigError(FDLInputError):
@@ -104,7 +105,7 @@ def feature_points(obj, groups=None) -> dict[str, np.ndarray]:
 def compute_fapu(points: dict[str, np.ndarray], rig_name: str = "rig") -> dict[str, float]:
     """The five FAPU distances (model units) from feature points, or a RigError naming what is
     missing or degenerate."""
-    needed = sorted({p for pair in FAPU_POINTS.values() for p in pair} - set(points),
+    needed = sorted(FAPU_FEATURE_POINTS - set(points),
                     key=lambda s: tuple(int(x) for x in s.split(".")))
     if needed:
         raise RigError(f"rig {rig_name!r} lacks feature point(s) "

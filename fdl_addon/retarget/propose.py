@@ -253,6 +253,10 @@ def from_mesh(co: np.ndarray, part: np.ndarray) -> tuple[dict, dict[str, str]]:
     for side, outer, inner in (("L", "8.3", "2.4"), ("R", "8.4", "2.5")):
         sign = 1.0 if side == "L" else -1.0
         corner = _follow_crease(co, skin, line, sign, lip_height, width)
+        if corner == line:
+            missing[inner] = missing[outer] = ("the mouth line could not be followed sideways from FP_2.2; "
+                                               "mark the mouth corners by hand (Mark Mirrored marks both sides)")
+            continue
         points[inner] = _one(corner)
         # the outer corner: the nearest skin just beyond the end of the mouth line
         beyond = skin[co[skin, 0] * sign > co[corner, 0] * sign + 1e-6]
@@ -290,10 +294,14 @@ def _follow_crease(co, skin, start: int, sign: float, lip_height: float, width: 
     return last
 
 
+#: Mouth corners closer than this share of the distance between the pupils are not a mouth's (a
+#: person's mouth is about 0.8 of that distance, Suzanne's narrow one 0.27).
+MIN_MOUTH_WIDTH = 0.1
 #: What each checked point is, for messages.
 NAMES = {"2.1": "chin", "2.2": "upper lip (inner, middle)", "2.3": "lower lip (inner, middle)",
          "3.1": "left upper lid", "3.2": "right upper lid", "3.3": "left lower lid", "3.4": "right lower lid",
          "3.5": "left pupil", "3.6": "right pupil", "8.3": "left mouth corner", "8.4": "right mouth corner",
+         "2.4": "left inner mouth corner", "2.5": "right inner mouth corner",
          "9.15": "nose base"}
 
 
@@ -315,6 +323,12 @@ def check(points: dict[str, np.ndarray]) -> list[str]:
     for top, bottom in (("3.1", "3.3"), ("3.2", "3.4")):
         if top in p and bottom in p and p[top][1] <= p[bottom][1]:
             out.append(f"{name(bottom)} is not below {name(top)}: move it down onto the lower lid")
+    if "3.5" in p and "3.6" in p:
+        least = MIN_MOUTH_WIDTH * float(np.linalg.norm(np.subtract(p["3.5"], p["3.6"])))
+        for left, right in (("2.4", "2.5"), ("8.3", "8.4")):
+            if left in p and right in p and np.linalg.norm(np.subtract(p[left], p[right])) < least:
+                out.append(f"{name(left)} and {name(right)} are closer together than a mouth is wide: mark each "
+                           "where the lips meet at its side of the mouth")
     chain = [fp for fp in ("3.5", "9.15", "2.2", "2.3", "2.1") if fp in p]
     for upper, lower in zip(chain, chain[1:], strict=False):
         if upper == "3.5" and "3.6" in p:

@@ -156,6 +156,28 @@ def test_a_misplaced_point_is_named_before_anything_is_generated():
     assert [g.name for g in monkey.vertex_groups] == ["FP_3.3"]
 
 
+def test_mouth_corners_not_found_are_named_and_once_marked_the_setup_succeeds():
+    coarse = suzanne()
+    co = rigmap.basis_coords(coarse)
+    headsetup.setup_head(coarse)
+    corners = {fp: rigmap.average_points(co, {fp: g})[fp] for fp, g in rigmap.feature_point_groups(coarse).items()
+               if fp in ("2.4", "2.5", "8.3", "8.4")}
+    monkey = suzanne()
+    monkey.modifiers.new("subdivide", "SUBSURF").levels = 1     # smooths the mouth line into a shallow groove
+    bpy.ops.object.modifier_apply(modifier="subdivide")
+    with pytest.raises(rigmap.RigError) as info:
+        headsetup.setup_head(monkey)
+    message = str(info.value)
+    assert "FP_8.3, FP_8.4" in message and "mark the mouth corners by hand" in message
+    assert monkey.data.shape_keys is None and not monkey.vertex_groups        # nothing left behind
+    dense = rigmap.basis_coords(monkey)
+    for fp, at in corners.items():
+        headsetup.mark(monkey, fp, [int(np.argmin(np.linalg.norm(dense - at, axis=1)))])
+    report, generated = headsetup.setup_head(monkey)
+    assert set(report.kept) <= {"2.4", "2.5", "8.3", "8.4"} and "2.2" in report.marked
+    assert monkey.data.shape_keys is not None and "FAP_3_open_jaw_pos" in monkey.data.shape_keys.key_blocks
+
+
 @pytest.mark.parametrize("head", ["round", "long", "ict", "suzanne"])
 def test_one_probe_moves_every_head_by_the_same_fraction_of_its_fapu(probed, head):
     for (frame, point), share in probed[head].items():
