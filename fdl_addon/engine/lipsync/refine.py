@@ -23,6 +23,11 @@ pause never gets back down to the floor:
   into the noise as closures do. Where there is none, a short PocketSphinx pause (under
   ``KEEP_GAP``) is closed, the words meeting half-way.
 - the first word starts at the last onset before it, the last word ends at the first offset after.
+- a word that PocketSphinx put on a quiet, unvoiced stretch right after the previous word's sound
+  (the level's median within ``SILENT_SHARE`` of the floor, :func:`periodicity` under ``VOICED``)
+  is not there: PocketSphinx has no glottal-stop model, and a reduced "an" before one gets its
+  vowel absorbed by the word before and itself put on the stop. It moves onto the end of that
+  sound with the shortest span its phones can have (the weak murmur of a nasal is voiced and stays).
 
 A word whose edge moves past its edge phone is stretched or squeezed as a whole. Developed on
 speakers of TIMIT dialect regions 1-2 and checked on regions 3-4 and on espeak-ng voices
@@ -33,7 +38,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .chunking import percentile
+from .chunking import FRAME, percentile
+from .decoder import MIN_PHONE_FRAMES
 from .timeline import SIL, Phone
 
 HOP = 0.002                  # seconds between envelope points
@@ -42,6 +48,8 @@ RISE_DB = 6.0                # quiet = at least this far below ...
 EDGE_SHARE = 0.5             # ... and this share of the way (in dB) from the pause's floor to the phone's peak
 NOISY_EDGE_SHARE = 0.4       # ... in a noisy recording, where a word's weak end sinks into the noise
 LAST_EDGE_SHARE = 0.6        # ... for the end of the last word of a clean recording, which trails off
+SILENT_SHARE = 0.15         # a word whose median level is this close (share of the way up) to the floor ...
+VOICED = 0.5                # ... and whose median periodicity is below this lies over a silence
 FLOOR_PERCENTILE = 10        # the pause's floor: this percentile of the level between the two peaks
 HOLD = 0.03                  # the level stays quiet this long from an offset / before an onset
 SMOOTH = 5                   # envelope points averaged (10 ms at HOP)
@@ -130,6 +138,28 @@ def evidence(samples: np.ndarray, rate: int) -> np.ndarray:
     return np.maximum(full - percentile(full, 5), tilted - percentile(tilted, 5))
 
 
+def periodicity(samples: np.ndarray, rate: int, t0: float, t1: float) -> float:
+    """Median voicing of [t0, t1]: the normalised autocorrelation peak at a pitch lag (50-400 Hz)
+    of 30 ms windows every 10 ms. Voiced sounds -- vowels, and the murmur of a nasal -- score near
+    1, silence, breath and frication near 0."""
+    win, lo, hi = int(0.03 * rate), rate // 400, rate // 50
+    values = []
+    for a in range(int(t0 * rate), max(int(t1 * rate) - win, int(t0 * rate) + 1), rate // 100):
+        x = samples[a:a + win + hi].astype(np.float64)
+        if len(x) < win + hi:
+            break
+        x = x - x.mean()
+        head = x[:win]
+        energy = float(head @ head)
+        if energy <= 0.0:
+            values.append(0.0)
+            continue
+        best = max(float(head @ x[lag:lag + win]) / np.sqrt(energy * float(x[lag:lag + win] @ x[lag:lag + win]) + 1e-12)
+                   for lag in range(lo, hi))
+        values.append(best)
+    return float(np.median(values)) if values else 0.0
+
+
 def _offset(level: np.ndarray, peak: int, hi: int, threshold: float) -> int | None:
     """First point from ``peak`` on where the level stays below ``threshold`` for HOLD (or up to ``hi``)."""
     below = level[peak:hi] < threshold
@@ -186,6 +216,34 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     def threshold(peak: int, floor: float, share: float = NOISY_EDGE_SHARE if noisy else EDGE_SHARE) -> float:
         return floor + max(RISE_DB, share * (level[peak] - floor))
 
+    def _off_the_silence(wa: list[Phone], wb: list[Phone]) -> tuple[list[Phone], list[Phone]] | None:
+        """A word PocketSphinx put on the quiet after the previous word's sound (a reduced "an"
+        whose vowel the word before absorbed, before a glottal stop) moved onto the end of that
+        sound, with the shortest span its phones can have there; None when it is on speech."""
+        if noisy or abs(wb[0].start - wa[-1].end) > 1e-3:
+            return None
+        pa, a, b = last_peak(wa), index(wb[0].start), index(wb[-1].end)
+        if not pa < a < b:
+            return None
+        floor = percentile(level[pa:b], FLOOR_PERCENTILE)
+        limit = threshold(pa, floor)
+        off = _offset(level, pa, b, limit)
+        if off is None or off > a + MIN_PHONE / HOP:
+            return None            # the word starts before the sound stops
+        if np.median(level[a:b]) >= floor + SILENT_SHARE * (level[pa] - floor):
+            return None
+        shortest = MIN_PHONE_FRAMES * FRAME * len(wb)
+        on = _onset(level, a, b - 1, limit)
+        if on is None or (b - on) * HOP >= shortest:
+            return None            # the word's own sound follows the quiet
+        if periodicity(samples, rate, wb[0].start, wb[-1].end) >= VOICED:
+            return None            # a weak voiced sound, such as a nasal's murmur, is speech
+        end = time(off)
+        start = max(end - shortest, wa[-1].start + MIN_PHONE)
+        if end - start < MIN_PHONE * len(wb):
+            return None
+        return _with_edges(wa, end=start), _with_edges(wb, start=start, end=end)
+
     def _pause_between(wa: list[Phone], wb: list[Phone]) -> tuple[float, float] | None:
         """The pause between one word and the next, if the sound has one: (its start, its end)."""
         a, b = wa[-1], wb[0]
@@ -209,6 +267,11 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
             else:
                 shortest = CLOSURE_GAP if a.phoneme in STOPS or b.phoneme in STOPS else MIN_GAP
         return (time(off), time(on)) if (on - off) * HOP >= shortest else None
+
+    for k in range(1, len(words)):
+        moved = _off_the_silence(words[k - 1], words[k])
+        if moved is not None:
+            words[k - 1], words[k] = moved
 
     # before the first word and after the last, the pause reaches the recording's ends
     peak = first_peak(words[0])
