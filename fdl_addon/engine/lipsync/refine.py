@@ -148,15 +148,11 @@ def periodicity(samples: np.ndarray, rate: int, t0: float, t1: float) -> float:
         x = samples[a:a + win + hi].astype(np.float64)
         if len(x) < win + hi:
             break
-        x = x - x.mean()
+        x -= x.mean()
         head = x[:win]
-        energy = float(head @ head)
-        if energy <= 0.0:
-            values.append(0.0)
-            continue
-        best = max(float(head @ x[lag:lag + win]) / np.sqrt(energy * float(x[lag:lag + win] @ x[lag:lag + win]) + 1e-12)
-                   for lag in range(lo, hi))
-        values.append(best)
+        lagged = np.lib.stride_tricks.sliding_window_view(x, win)[lo:hi]       # one row per lag
+        energy = float(head @ head) * np.einsum("ij,ij->i", lagged, lagged)
+        values.append(float(np.max(lagged @ head / np.sqrt(energy + 1e-12))) if energy.max() > 0.0 else 0.0)
     return float(np.median(values)) if values else 0.0
 
 
@@ -226,12 +222,12 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         if not pa < a < b:
             return None
         floor = percentile(level[pa:b], FLOOR_PERCENTILE)
+        if np.median(level[a:b]) >= floor + SILENT_SHARE * (level[pa] - floor):
+            return None
         limit = threshold(pa, floor)
         off = _offset(level, pa, b, limit)
         if off is None or off > a + MIN_PHONE / HOP:
             return None            # the word starts before the sound stops
-        if np.median(level[a:b]) >= floor + SILENT_SHARE * (level[pa] - floor):
-            return None
         shortest = MIN_PHONE_FRAMES * FRAME * len(wb)
         on = _onset(level, a, b - 1, limit)
         if on is None or (b - on) * HOP >= shortest:
