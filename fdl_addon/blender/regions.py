@@ -418,6 +418,18 @@ def tongue_weight(face: Face, tip: bool) -> np.ndarray:
     return smooth(u) * middle * part
 
 
+def _edges_within(face: Face, apart: np.ndarray | None):
+    """The mesh's edges as (a, b) index arrays, without those between ``apart`` and the other
+    vertices; None for a mesh without edges."""
+    if face.edges is None or not len(face.edges):
+        return None
+    a, b = face.edges[:, 0], face.edges[:, 1]
+    if apart is not None:
+        keep = apart[a] == apart[b]
+        a, b = a[keep], b[keep]
+    return a, b
+
+
 def relax(face: Face, weight: np.ndarray, pinned: np.ndarray, apart: np.ndarray | None = None,
           limit: float = 0.2, rounds: int = 100) -> np.ndarray:
     """Spread a weight map over the mesh's edges until no vertex differs from the mean of its
@@ -428,12 +440,10 @@ def relax(face: Face, weight: np.ndarray, pinned: np.ndarray, apart: np.ndarray 
     (the lips part instead of dragging each other along). The vertices of ``pinned`` (indices: the
     feature points) keep their weight, so they move exactly as designed while their neighbours
     follow."""
-    if face.edges is None or not len(face.edges):
+    edges = _edges_within(face, apart)
+    if edges is None:
         return weight
-    a, b = face.edges[:, 0], face.edges[:, 1]
-    if apart is not None:
-        keep = apart[a] == apart[b]
-        a, b = a[keep], b[keep]
+    a, b = edges
     n = len(weight)
     count = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
     free = np.ones(n, bool)
@@ -454,12 +464,10 @@ def level_peaks(face: Face, weight: np.ndarray, pinned: np.ndarray, apart: np.nd
     them: on a coarse mesh a region drawn in FAPU can catch one vertex alone (a wall of Suzanne's
     closed mouth slit beside a corner), which then moves as a spike. Plateaus and slopes stay as
     they are. Edges between ``apart`` and the other vertices do not count, as in :func:`relax`."""
-    if face.edges is None or not len(face.edges):
+    edges = _edges_within(face, apart)
+    if edges is None:
         return weight
-    a, b = face.edges[:, 0], face.edges[:, 1]
-    if apart is not None:
-        keep = apart[a] == apart[b]
-        a, b = a[keep], b[keep]
+    a, b = edges
     n = len(weight)
     heaviest = np.full(n, -np.inf)
     np.maximum.at(heaviest, a, weight[b])

@@ -15,6 +15,12 @@ INTEROP = REPO.parent / "shared" / "interop"
 RIG_FILES = {"round": RIGS / "round_head.blend", "long": RIGS / "long_head.blend"}
 
 
+def suzanne():
+    """Blender's Suzanne alone in an empty scene (a head the project did not build)."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.mesh.primitive_monkey_add()
+    return bpy.context.active_object
+
 def open_rig(name: str):
     """Open a bundled rig file; returns (mesh, armature)."""
     bpy.ops.wm.open_mainfile(filepath=str(RIG_FILES[name]), load_ui=False)

@@ -9,26 +9,13 @@ import bpy
 import cv2
 import numpy as np
 import pytest
-from rigtools import open_rig
+from rigtools import open_rig, suzanne
 
 import fdl_addon.blender as addon
 from fdl_addon import assets
 from fdl_addon.blender import fp_overlay, fp_picture, fp_points, headsetup, rigmap
 from fdl_addon.blender.props import FEATURE_POINT_ITEMS, FEATURE_POINTS
 from fdl_addon.retarget import fp_reference
-
-
-@pytest.fixture
-def registered():
-    addon.register()
-    yield
-    addon.unregister()
-
-
-def suzanne():
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    bpy.ops.mesh.primitive_monkey_add()
-    return bpy.context.active_object
 
 
 def by_hand(obj) -> dict[str, np.ndarray]:

@@ -7,7 +7,7 @@ feature points play from the documented table."""
 import bpy
 import numpy as np
 import pytest
-from rigtools import RIGS, evaluated_face_coords, open_rig, point_at, stream_of
+from rigtools import RIGS, evaluated_face_coords, open_rig, point_at, stream_of, suzanne
 
 from fdl_addon.blender import bake, fapio, headsetup, rigmap, shapekeys
 from fdl_addon.engine import faps
@@ -29,12 +29,6 @@ EXPECTED = [(2, "2.1", 1, -1, "MNS0", 300), (3, "8.3", 0, 1, "MW0", 100), (3, "8
 def open_ict():
     bpy.ops.wm.open_mainfile(filepath=str(ICT), load_ui=False)
     return bpy.data.objects["ICTFace"]
-
-
-def suzanne():
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    bpy.ops.mesh.primitive_monkey_add()
-    return bpy.context.active_object
 
 
 def probe_file(tmp_path):

@@ -9,24 +9,11 @@ import bmesh
 import bpy
 import numpy as np
 import pytest
+from rigtools import suzanne
 
-import fdl_addon.blender as addon
 from fdl_addon.blender import ops_setup, rigmap
 
 ICT = Path(__file__).resolve().parents[2] / "rigs" / "thirdparty" / "ict_face.blend"
-
-
-@pytest.fixture
-def registered():
-    addon.register()
-    yield
-    addon.unregister()
-
-
-def suzanne():
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    bpy.ops.mesh.primitive_monkey_add()
-    return bpy.context.active_object
 
 
 def test_set_up_head_in_one_click(registered):

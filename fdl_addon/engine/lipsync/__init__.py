@@ -7,7 +7,7 @@ imported on first use, so a scene with a viseme script never loads the aligner, 
 is imported only when an alignment actually runs.
 """
 
-from importlib import import_module
+from ..lazy import first_use
 
 _WHERE = {
     "LipSyncModule": ".module", "CoarticulationModule": ".coarticulation", "Alignment": ".timeline",
@@ -18,10 +18,4 @@ _WHERE = {
 
 __all__ = sorted(_WHERE)
 
-
-def __getattr__(name: str):
-    if name not in _WHERE:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(import_module(_WHERE[name], __name__), name)
-    globals()[name] = value
-    return value
+__getattr__ = first_use(__name__, _WHERE, globals())
