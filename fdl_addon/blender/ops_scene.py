@@ -30,6 +30,7 @@ from .opsutil import (
     FDLOperator,
     baked_head_reason,
     head_of,
+    head_reason,
     mapped_head_reason,
     marked_vertices_reason,
     object_mode_head_reason,
@@ -249,7 +250,7 @@ class FDL_OT_reset_nudges(FDLOperator, bpy.types.Operator):
     def disabled_reason(cls, context):
         head = head_of(context)
         if head is None:
-            return "Choose a head first"
+            return head_reason(context)
         if not head.fdl.nudges and not speech_timing.moved_words(context.scene, head):
             return f"No word of {head.name} is nudged: move a word marker first"
         return None

@@ -10,7 +10,7 @@ import bpy
 
 from ..engine.look import LOOK_FIELDS
 from . import fp_overlay, ops_setup, rigmap, storyboard_ui
-from .opsutil import head_of
+from .opsutil import head_of, head_reason
 from .props import fdl_look
 
 
@@ -69,7 +69,7 @@ class FDL_PT_look(_FDLPanel, bpy.types.Panel):
     def draw(self, context):
         head = head_of(context)
         if head is None:
-            self.layout.label(text="Choose a head first", icon="INFO")
+            self.layout.label(text=head_reason(context), icon="INFO")
             return
         known = fdl_look(context.scene.fdl)
         for attr, _lo, _hi in LOOK_FIELDS.values():
@@ -94,7 +94,7 @@ class FDL_PT_speech(_FDLPanel, bpy.types.Panel):
         head = head_of(context)
         layout = self.layout
         if head is None:
-            layout.label(text="Choose a head first", icon="INFO")
+            layout.label(text=head_reason(context), icon="INFO")
             return
         own = head.fdl
         layout.prop(own, "speech_strip", icon="SOUND")

@@ -3,6 +3,7 @@ positions through the depsgraph, build small FAP streams."""
 
 from pathlib import Path
 
+import bmesh
 import bpy
 import numpy as np
 
@@ -20,6 +21,17 @@ def suzanne():
     bpy.ops.wm.read_factory_settings(use_empty=True)
     bpy.ops.mesh.primitive_monkey_add()
     return bpy.context.active_object
+
+def select_only(obj, index: int) -> None:
+    """In Edit Mode: select vertex ``index`` of ``obj`` and nothing else."""
+    bm = bmesh.from_edit_mesh(obj.data)
+    for v in bm.verts:
+        v.select_set(False)
+    for f in bm.faces:
+        f.select_set(False)
+    bm.verts.ensure_lookup_table()
+    bm.verts[index].select_set(True)
+    bmesh.update_edit_mesh(obj.data)
 
 def open_rig(name: str):
     """Open a bundled rig file; returns (mesh, armature)."""

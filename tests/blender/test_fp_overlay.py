@@ -9,7 +9,7 @@ import bpy
 import cv2
 import numpy as np
 import pytest
-from rigtools import open_rig, suzanne
+from rigtools import open_rig, select_only, suzanne
 
 import fdl_addon.blender as addon
 from fdl_addon import assets
@@ -32,17 +32,6 @@ def by_hand(obj) -> dict[str, np.ndarray]:
                     weight += g.weight
         out[group.name[3:]] = total / weight
     return out
-
-
-def select_only(obj, index: int) -> None:
-    bm = bmesh.from_edit_mesh(obj.data)
-    for v in bm.verts:
-        v.select_set(False)
-    for f in bm.faces:
-        f.select_set(False)
-    bm.verts.ensure_lookup_table()
-    bm.verts[index].select_set(True)
-    bmesh.update_edit_mesh(obj.data)
 
 
 def test_every_listed_point_has_a_label_and_where_it_goes():

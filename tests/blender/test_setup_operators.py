@@ -5,11 +5,10 @@ failure is one error report that leaves the head as it was."""
 import json
 from pathlib import Path
 
-import bmesh
 import bpy
 import numpy as np
 import pytest
-from rigtools import suzanne
+from rigtools import select_only, suzanne
 
 from fdl_addon.blender import ops_setup, rigmap
 
@@ -44,14 +43,7 @@ def test_mark_mirrored_in_edit_mode(registered):
     left = int(np.argmax(co[:, 0]))
     bpy.context.scene.fdl.feature_point = "10.1"
     bpy.ops.object.mode_set(mode="EDIT")
-    bm = bmesh.from_edit_mesh(monkey.data)
-    for v in bm.verts:
-        v.select_set(False)
-    for f in bm.faces:
-        f.select_set(False)
-    bm.verts.ensure_lookup_table()
-    bm.verts[left].select_set(True)
-    bmesh.update_edit_mesh(monkey.data)
+    select_only(monkey, left)
     assert bpy.ops.fdl.mark_mirrored() == {"FINISHED"}
     bpy.ops.object.mode_set(mode="OBJECT")
     groups = rigmap.feature_point_groups(monkey)
