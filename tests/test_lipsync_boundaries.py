@@ -1,6 +1,7 @@
 """Phone boundaries inside speech moved onto the change of sound and by PocketSphinx's offsets per
-manner pair, checked against hand labels of real speakers they were not fitted on; AH's stress from the CMU dictionary
-and the syllabic l; the percentile the pause edges use."""
+manner pair, and a sound two words share given to the first, checked against hand labels of real
+speakers they were not fitted on; AH's stress from the CMU dictionary and the syllabic l; the
+percentile the pause edges use."""
 
 import warnings
 
@@ -14,7 +15,7 @@ from fdl_addon.engine.lipsync.audio import read_audio
 from fdl_addon.engine.lipsync.chunking import percentile
 from fdl_addon.engine.lipsync.phonemes import viseme_segments
 from fdl_addon.engine.lipsync.pronounce import ah_stress
-from fdl_addon.engine.lipsync.timeline import SIL, Phone
+from fdl_addon.engine.lipsync.timeline import SIL, Alignment, Phone
 
 REAL = SHARED / "real-speech"
 #: Speakers of TIMIT dialect regions 3-4: the offsets were fitted on regions 1-2 only.
@@ -56,6 +57,21 @@ def test_no_phone_is_squeezed_below_the_shortest():
     assert out[0].end < phones[0].end                         # moved, as far as it may
 
 
+def test_a_sound_two_words_share_goes_to_the_first_and_one_said_twice_stays():
+    rate = 16000
+    hiss = np.random.default_rng(1).normal(0, 0.2, int(0.6 * rate)).astype(np.float32)
+    this = word("this", "DH", "IH", "S", step=0.06)                          # its S: 0.12-0.18
+    skirt = word("skirt", "S", "K", "ER", "T", start=0.18, step=0.06, index=1)
+    out = bounds.place_boundaries(this + skirt, hiss, rate)
+    shared = [k for k, p in enumerate(out) if p.word_index == 1][0]
+    assert out[shared].phoneme == "S" and out[shared].end - out[shared].start == pytest.approx(bounds.SHORTEST)
+    assert out[shared - 1].end == out[shared].start                          # still contiguous
+    said_twice = word("this", "DH", "IH", "S", step=0.09) + word("skirt", "S", "K", "ER", "T", start=0.27,
+                                                                   step=0.09, index=1)
+    out = bounds.place_boundaries(said_twice, hiss, rate)
+    assert [p.end for p in out][2] == pytest.approx(0.27)                  # 180 ms of S: two sounds
+
+
 def _nasal_vowel_errors(alignment, labels) -> list[float]:
     """|aligned - labelled| of every labelled nasal -> vowel boundary with an aligned nasal ->
     vowel boundary within 50 ms."""
@@ -89,6 +105,40 @@ def test_nasal_vowel_boundaries_of_held_out_speakers_come_closer_to_the_hand_lab
                 plain += _nasal_vowel_errors(aligner.align(audio, text), labels)
     assert len(shifted) >= 10 and len(plain) >= 10
     assert np.mean(shifted) < 0.85 * np.mean(plain)           # at least 15 % closer on average
+
+
+@pytest.mark.skipif(not REAL.is_dir(), reason="needs ../shared/real-speech")
+def test_word_ends_in_a_shared_sound_of_held_out_speakers_come_closer_to_the_hand_labels(monkeypatch):
+    """Each held-out utterance aligned once; its timeline placed with and without step 3."""
+    aligner = Aligner()
+    inputs = []
+    place = bounds.place_boundaries
+
+    def keep(phones, samples, rate):
+        inputs.append((phones, samples, rate))
+        return place(phones, samples, rate)
+
+    monkeypatch.setattr("fdl_addon.engine.lipsync.align.place_boundaries", keep)
+    with_step, without = [], []
+    for wav in sorted(p for p in REAL.glob("*.wav") if p.name.startswith(HELD_OUT)):
+        labelled = [int(line.split()[1]) / 16000 for line in wav.with_suffix(".wrd").read_text().splitlines()
+                    if line.strip()]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            aligner.align(read_audio(wav), wav.with_suffix(".txt").read_text())
+        phones, samples, rate = inputs.pop()
+        shared = Alignment(tuple(place(phones, samples, rate)), phones[-1].end).words()
+        with monkeypatch.context() as m:
+            m.setattr(bounds, "SHARED_LONGEST", 0.0)
+            apart = Alignment(tuple(place(phones, samples, rate)), phones[-1].end).words()
+        if len(shared) != len(labelled):                       # a hyphenated word: labelled in pieces
+            continue
+        for (_, _, _, e1), (_, _, _, e0), end in zip(shared, apart, labelled, strict=True):
+            if abs(e1 - e0) > 1e-6:
+                with_step.append(abs(e1 - end))
+                without.append(abs(e0 - end))
+    assert len(with_step) >= 4
+    assert np.mean(with_step) < 0.6 * np.mean(without)
 
 
 def test_ah_stress_comes_from_the_dictionary():

@@ -1,7 +1,7 @@
 """Moving PocketSphinx's phone boundaries inside speech to where the sound changes.
 
 PocketSphinx decides phones on 10 ms frames, and its acoustic model puts some boundaries
-consistently off from where people hear them (a nasal runs into the vowel after it). Two steps
+consistently off from where people hear them (a nasal runs into the vowel after it). Three steps
 place each boundary between two speech phones more precisely:
 
 1. where the two phones differ in manner of articulation (vowel, stop, fricative, nasal,
@@ -13,6 +13,17 @@ place each boundary between two speech phones more precisely:
    error (aligned - labelled) after step 1, per manner pair, on the hand-labelled phones of TIMIT
    speakers of dialect regions 1-2, kept where the speakers of both regions agree on the
    direction and it is at least 3 ms.
+3. where one word ends and the next begins with the same continuant phone ("this skirt", "Carl
+   lives": one hiss, one l) and both copies together are no longer than one long consonant
+   (``SHARED_LONGEST``), it is one sound said once, and PocketSphinx splits it between its copies
+   wherever its models please (on TIMIT anywhere from a third to all of it). Hand labels give such
+   a sound to the word it ends (TIMIT's ``.wrd`` end the first word at the end of the sound, whether
+   the next starts there or overlaps it), so the word boundary goes to the end of the sound, the
+   second copy keeping ``SHORTEST``. The mouth is the same either way; the word's end (a marker, a
+   nudge) is then where people put it. Longer copies are the same sound said twice (two words said
+   apart, as espeak-ng's are when joined) and stay. Stops are left out: a doubled stop ("that
+   time") has one closure and its own release, which PocketSphinx finds, and so are voicing
+   partners ("enough voice"), which TIMIT labels as two sounds.
 
 Speakers of regions 3-4 were held out to check both steps (``bench/lipsync_real.py``). Boundaries
 next to a pause are left alone: :mod:`.refine` places those from the sound's level.
@@ -40,6 +51,9 @@ WINDOW = 0.016               # spectrum window
 BANDS = 20                   # log-spaced bands from LOWEST_HZ to 8 kHz (or the Nyquist frequency)
 LOWEST_HZ = 125.0
 SHORTEST = 0.02              # no move leaves a phone shorter than this (seconds)
+#: Two copies of one phone across a word boundary this long at most are one sound (TIMIT: 9 in 10 of
+#: its fricatives, nasals and liquids last under 121 ms; two said apart last 170 ms and more).
+SHARED_LONGEST = 0.16
 BATCH = 512                  # boundaries whose spectra are computed at a time (bounded memory)
 
 #: (manner before, manner after) -> how late PocketSphinx still puts their boundary (seconds).
@@ -117,7 +131,26 @@ def _shifted(phones: list[Phone]) -> list[Phone]:
     return out
 
 
+def _one_sound(a: Phone, b: Phone) -> bool:
+    """Whether the end of one word and the start of the next are a single sound."""
+    return (a.phoneme == b.phoneme and MANNER.get(a.phoneme) in ("fricative", "nasal", "approximant")
+            and b.end - a.start <= SHARED_LONGEST + 1e-9)
+
+
+def _shared_to_the_first(phones: list[Phone]) -> list[Phone]:
+    """Step 3: a sound two words share belongs to the first one, up to SHORTEST before its end."""
+    out = list(phones)
+    for i in range(len(out) - 1):
+        a, b = out[i], out[i + 1]
+        if a.word_index == b.word_index or SIL in (a.phoneme, b.phoneme) or not _one_sound(a, b):
+            continue
+        t = round(max(b.end - SHORTEST, a.end), 4)
+        out[i] = Phone(a.start, t, a.phoneme, a.word, a.word_index)
+        out[i + 1] = Phone(t, b.end, b.phoneme, b.word, b.word_index)
+    return out
+
+
 def place_boundaries(phones: list[Phone], samples: np.ndarray, rate: int) -> list[Phone]:
     """The timeline with its boundaries inside speech moved (see the module doc); pauses and
     their edges stay where they are."""
-    return _shifted(_snapped(phones, samples, rate))
+    return _shared_to_the_first(_shifted(_snapped(phones, samples, rate)))
