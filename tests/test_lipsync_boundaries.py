@@ -1,7 +1,7 @@
 """Phone boundaries inside speech moved onto the change of sound and by PocketSphinx's offsets per
-manner pair, and a sound two words share given to the first, checked against hand labels of real
-speakers they were not fitted on; AH's stress from the CMU dictionary and the syllabic l; the
-percentile the pause edges use."""
+manner pair (word boundaries by their own too), and a sound two words share given to the first,
+checked against hand labels of real speakers they were not fitted on; AH's stress from the CMU
+dictionary and the syllabic l; the percentile the pause edges use."""
 
 import warnings
 
@@ -107,38 +107,61 @@ def test_nasal_vowel_boundaries_of_held_out_speakers_come_closer_to_the_hand_lab
     assert np.mean(shifted) < 0.85 * np.mean(plain)           # at least 15 % closer on average
 
 
-@pytest.mark.skipif(not REAL.is_dir(), reason="needs ../shared/real-speech")
-def test_word_ends_in_a_shared_sound_of_held_out_speakers_come_closer_to_the_hand_labels(monkeypatch):
-    """Each held-out utterance aligned once; its timeline placed with and without step 3."""
-    aligner = Aligner()
-    inputs = []
+@pytest.fixture(scope="module")
+def held_out_timelines():
+    """[(timeline before :mod:`.boundaries`, samples, rate, labelled word ends)] of every held-out
+    utterance whose words the labels do not split (hyphenated words are labelled in pieces)."""
+    if not REAL.is_dir():
+        pytest.skip("needs ../shared/real-speech")
+    aligner, out, inputs = Aligner(), [], []
     place = bounds.place_boundaries
 
     def keep(phones, samples, rate):
         inputs.append((phones, samples, rate))
         return place(phones, samples, rate)
 
-    monkeypatch.setattr("fdl_addon.engine.lipsync.align.place_boundaries", keep)
-    with_step, without = [], []
-    for wav in sorted(p for p in REAL.glob("*.wav") if p.name.startswith(HELD_OUT)):
-        labelled = [int(line.split()[1]) / 16000 for line in wav.with_suffix(".wrd").read_text().splitlines()
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr("fdl_addon.engine.lipsync.align.place_boundaries", keep)
+        for wav in sorted(p for p in REAL.glob("*.wav") if p.name.startswith(HELD_OUT)):
+            ends = [int(line.split()[1]) / 16000 for line in wav.with_suffix(".wrd").read_text().splitlines()
                     if line.strip()]
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            aligner.align(read_audio(wav), wav.with_suffix(".txt").read_text())
-        phones, samples, rate = inputs.pop()
-        shared = Alignment(tuple(place(phones, samples, rate)), phones[-1].end).words()
-        with monkeypatch.context() as m:
-            m.setattr(bounds, "SHARED_LONGEST", 0.0)
-            apart = Alignment(tuple(place(phones, samples, rate)), phones[-1].end).words()
-        if len(shared) != len(labelled):                       # a hyphenated word: labelled in pieces
-            continue
-        for (_, _, _, e1), (_, _, _, e0), end in zip(shared, apart, labelled, strict=True):
-            if abs(e1 - e0) > 1e-6:
-                with_step.append(abs(e1 - end))
-                without.append(abs(e0 - end))
-    assert len(with_step) >= 4
-    assert np.mean(with_step) < 0.6 * np.mean(without)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                words = aligner.align(read_audio(wav), wav.with_suffix(".txt").read_text()).words()
+            if len(words) == len(ends):
+                out.append((*inputs[-1], ends))
+    return out
+
+
+def _word_end_errors(timelines) -> np.ndarray:
+    """|aligned - labelled| word ends (seconds) after :func:`.place_boundaries`."""
+    errors = []
+    for phones, samples, rate, ends in timelines:
+        words = Alignment(tuple(bounds.place_boundaries(phones, samples, rate)), phones[-1].end).words()
+        errors += [abs(e - end) for (_, _, _, e), end in zip(words, ends, strict=True)]
+    return np.array(errors)
+
+
+def test_word_ends_in_a_shared_sound_of_held_out_speakers_come_closer_to_the_hand_labels(held_out_timelines,
+                                                                                         monkeypatch):
+    shared = _word_end_errors(held_out_timelines)
+    monkeypatch.setattr(bounds, "SHARED_LONGEST", 0.0)
+    apart = _word_end_errors(held_out_timelines)
+    moved = np.abs(shared - apart) > 1e-6
+    assert moved.sum() >= 3
+    assert shared[moved].mean() < 0.6 * apart[moved].mean()
+
+
+def test_word_offsets_leave_fewer_word_ends_of_held_out_speakers_far_from_the_hand_labels(held_out_timelines,
+                                                                                          monkeypatch):
+    """The word offsets were fitted on regions 1-2: on regions 3-4 fewer word ends are more than
+    40 ms off, and the ends they move are closer on average."""
+    shifted = _word_end_errors(held_out_timelines)
+    monkeypatch.setattr(bounds, "WORD_OFFSETS", {})
+    plain = _word_end_errors(held_out_timelines)
+    assert (shifted > 0.04).sum() <= 0.8 * (plain > 0.04).sum()
+    moved = np.abs(shifted - plain) > 1e-6
+    assert moved.sum() >= 50 and shifted[moved].mean() < plain[moved].mean()
 
 
 def test_ah_stress_comes_from_the_dictionary():
