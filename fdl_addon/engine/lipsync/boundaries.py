@@ -82,17 +82,17 @@ def _changes(samples: np.ndarray, rate: int, times: np.ndarray) -> np.ndarray:
     (rows: times; columns: from REACH before to REACH after)."""
     hop, win, span = round(HOP * rate), round(WINDOW * rate), round(SPAN / HOP)
     reach = round(REACH / HOP)
-    offsets = np.arange(-reach - span, reach + span + 1) * hop - win // 2
+    pad = win + (reach + span) * hop
+    length = 2 * (reach + span) * hop + win           # the samples under one time's windows
     edges = _band_edges(rate, win)
     taper = np.hanning(win)
-    padded = np.concatenate([np.zeros(win + (reach + span) * hop), samples,
-                             np.zeros(win + (reach + span) * hop)]).astype(np.float64)
-    pad = win + (reach + span) * hop
+    padded = np.concatenate([np.zeros(pad), samples, np.zeros(pad)]).astype(np.float64)
     out = np.empty((len(times), 2 * reach + 1))
     for k in range(0, len(times), BATCH):
-        centres = np.round(times[k:k + BATCH] * rate).astype(int) + pad
-        starts = centres[:, None] + offsets[None, :]
-        frames = padded[starts[:, :, None] + np.arange(win)] * taper
+        starts = np.round(times[k:k + BATCH] * rate).astype(int) + win - win // 2
+        pieces = padded[starts[:, None] + np.arange(length)]
+        # (a strided view of each time's samples: 6 times less to gather than one row per window)
+        frames = np.lib.stride_tricks.sliding_window_view(pieces, win, axis=1)[:, ::hop] * taper
         power = np.abs(np.fft.rfft(frames, axis=2)[:, :, :edges[-1] + 1]) ** 2
         level = 10.0 * np.log10(np.add.reduceat(power, edges[:-1], axis=2) + 1e-10)
         out[k:k + BATCH] = np.linalg.norm(level[:, 2 * span:] - level[:, :-2 * span], axis=2)
