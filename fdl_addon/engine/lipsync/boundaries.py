@@ -22,9 +22,9 @@ place each boundary between two speech phones more precisely:
 3. where one word ends and the next begins with the same continuant phone ("this skirt", "Carl
    lives": one hiss, one l) and both copies together are no longer than one long consonant
    (``SHARED_LONGEST``), it is one sound said once, and PocketSphinx splits it between its copies
-   wherever its models please (on TIMIT anywhere from a third to all of it). Hand labels give such
-   a sound to the word it ends (TIMIT's ``.wrd`` end the first word at the end of the sound, whether
-   the next starts there or overlaps it), so the word boundary goes to the end of the sound, the
+   (on TIMIT it gives the first 35-65 % of it). Hand labels give such a sound to the word it ends
+   (TIMIT's ``.wrd`` end the first word at the end of the sound, whether the next starts there or
+   overlaps it), so the word boundary goes to the end of the sound, the
    second copy keeping ``SHORTEST``. The mouth is the same either way; the word's end (a marker, a
    nudge) is then where people put it. Longer copies are the same sound said twice (two words said
    apart, as espeak-ng's are when joined) and stay. Stops are left out: a doubled stop ("that
