@@ -24,12 +24,12 @@ place each boundary between two speech phones more precisely:
    (``SHARED_LONGEST``), it is one sound said once, and PocketSphinx splits it between its copies
    (on TIMIT it gives the first 35-65 % of it). Hand labels give such a sound to the word it ends
    (TIMIT's ``.wrd`` end the first word at the end of the sound, whether the next starts there or
-   overlaps it), so the word boundary goes to the end of the sound, the
-   second copy keeping ``SHORTEST``. The mouth is the same either way; the word's end (a marker, a
-   nudge) is then where people put it. Longer copies are the same sound said twice (two words said
-   apart, as espeak-ng's are when joined) and stay. Stops are left out: a doubled stop ("that
-   time") has one closure and its own release, which PocketSphinx finds, and so are voicing
-   partners ("enough voice"), which TIMIT labels as two sounds.
+   overlaps it), so the word boundary goes to the end of the sound, the second copy keeping
+   ``SHORTEST``. The mouth is the same either way; the word's end (a marker, a nudge) is then where
+   people put it. Longer copies are the same sound said twice (two words said apart, as
+   espeak-ng's are when joined) and stay. Stops are left out: a doubled stop ("that time") has one
+   closure and its own release, which PocketSphinx finds, and so are voicing partners ("enough
+   voice"), which TIMIT labels as two sounds.
 
 Speakers of regions 3-4 were held out to check every step (``bench/lipsync_real.py``). Boundaries
 next to a pause are left alone: :mod:`.refine` places those from the sound's level.
