@@ -67,6 +67,17 @@ def percentile(values: np.ndarray, q: float) -> float:
     return float(part[lo] + (at - lo) * (part[hi] - part[lo]))
 
 
+def level_db(power: np.ndarray) -> np.ndarray:
+    """Mean-square powers in dB full scale, with digital silence (exactly zero power) as quiet as
+    the recording's quietest sound: lines joined with digital silence would otherwise put the
+    noise floor far below the room tone the recording really has, which then looks like speech."""
+    out = 10.0 * np.log10(np.maximum(power, 1e-12))
+    silent = power <= 0.0
+    if silent.any() and not silent.all():
+        out[silent] = percentile(out[~silent], 5)
+    return out
+
+
 def frame_energy(samples: np.ndarray, n: int) -> np.ndarray:
     """Mean square of each run of ``n`` samples (the tail that does not fill one is dropped),
     computed block by block in float64."""
@@ -86,7 +97,7 @@ def activity(samples: np.ndarray, rate: int) -> Activity:
     if frames == 0:
         return Activity(np.full(1, -120.0), np.zeros(1, dtype=bool))
     energy = frame_energy(samples, n)
-    level = 10.0 * np.log10(np.maximum(energy, 1e-12))
+    level = level_db(energy)
     floor = max(percentile(level, 5), -90.0)
     peak = percentile(level, 98)
     threshold = max(floor + 0.3 * (peak - floor), peak - 40.0)

@@ -21,6 +21,7 @@ import os
 import re
 from dataclasses import dataclass
 
+from .phone_worker import align_states
 from .pronounce import lexicon, pronunciations
 from .text import Word
 from .timeline import SIL
@@ -59,18 +60,27 @@ def tokens_of(words: list[Word]) -> list[Token]:
     return out
 
 
+def settings(beam: float, alternatives: bool = True) -> dict:
+    """The settings of a grammar decoder with ``beam`` as every beam; without ``alternatives`` a
+    grammar's ``word(2)`` means that pronunciation only (the one-path grammars of
+    :mod:`.phone_worker`). The dictionary starts empty (loading the model's 135 000 words took 0.1 s
+    of every process): the words of each grammar are added by :func:`register`."""
+    return dict(lm=None, dict=os.devnull, loglevel="FATAL", bestpath=False, beam=beam, wbeam=beam, pbeam=beam,
+                fsgusefiller=False, fsgusealtpron=alternatives)
+
+
+#: The settings of the phone-pass jobs' decoders (:mod:`.phone_worker`), narrow beam first.
+JOB_SETTINGS = [settings(beam, alternatives=False) for beam in BEAMS]
+
 #: The grammar decoders made so far in this process, by beam.
 _DECODERS: dict[float, object] = {}
 
 
 def decoder(beam: float):
-    """A grammar decoder with ``beam`` as every beam (one per process and beam). It starts with an
-    empty dictionary (loading the model's 135 000 words took 0.1 s of every process): the words of
-    each grammar are added by :func:`register`."""
+    """The grammar decoder with ``beam`` as every beam (one per process and beam)."""
     if beam not in _DECODERS:
         from pocketsphinx import Decoder  # imported late: the rest of the engine must not need it
-        _DECODERS[beam] = Decoder(lm=None, dict=os.devnull, loglevel="FATAL", bestpath=False, beam=beam,
-                                  wbeam=beam, pbeam=beam, fsgusefiller=False)
+        _DECODERS[beam] = Decoder(**settings(beam))
     return _DECODERS[beam]
 
 
@@ -82,13 +92,20 @@ def start_recording() -> None:
         dec.reinit_feat()
 
 
-def register(dec, tokens: list[Token]) -> None:
-    """Give the decoder every pronunciation of the tokens it does not know yet (alternatives as
-    ``word(2)``, ...; a word the dictionary lacks gets its guessed one)."""
+def entries(tokens: list[Token]) -> list[tuple[str, str]]:
+    """``(name, phones)`` of every pronunciation of the tokens, each word's main one first (the
+    alternatives as ``word(2)``, ...; a word the dictionary lacks gets its guessed one)."""
+    out = []
     for t in {t.text: t for t in tokens}.values():
-        if dec.lookup_word(t.text) is None:
-            for n, phones in enumerate(lexicon().get(t.text) or (t.phones,), 1):
-                dec.add_word(t.text if n == 1 else f"{t.text}({n})", " ".join(phones), True)
+        for n, phones in enumerate(lexicon().get(t.text) or (t.phones,), 1):
+            out.append((t.text if n == 1 else f"{t.text}({n})", " ".join(phones)))
+    return out
+
+
+def register(dec, tokens: list[Token]) -> None:
+    """Give the decoder every pronunciation of the tokens it does not know yet."""
+    for name, phones in entries([t for t in tokens if dec.lookup_word(t.text) is None]):
+        dec.add_word(name, phones, True)
 
 
 def base_word(name: str) -> str:
@@ -146,22 +163,29 @@ def entry_of(seg, window: list[Token], entries) -> int:
 def phone_pass(dec, window: list[Token], pcm: bytes):
     """Second pass after a successful first: [(phone, start frame, frames, token offset or -1,
     score)] over the audio, or None."""
-    try:                                 # (no path through the states within the beam: RuntimeError)
-        dec.set_alignment()
-        dec.start_utt()
-        dec.process_raw(pcm, full_utt=True)
-        dec.end_utt()
-    except RuntimeError:
+    return phones_of(align_states(dec, pcm), window)
+
+
+def job(dec, window: list[Token], pcm: bytes):
+    """The phone pass after a successful first, as a job for :func:`.phone_worker.run_job`: the
+    word sequence the decoder holds, the pronunciations of ``window`` and the cepstral mean."""
+    return [s.word for s in dec.seg()], entries(window), pcm, dec.get_cmn()
+
+
+def phones_of(rows, window: list[Token]):
+    """The phones of a phone pass's rows (:func:`.phone_worker.align_states`) as :func:`phone_pass`
+    gives them, or None when they lack or do not follow the window's tokens."""
+    if rows is None:
         return None
     phones, k = [], 0
-    for word in dec.get_alignment():
-        name = base_word(word.name)
+    for word, states in rows:
+        name = base_word(word)
         filler = bool(FILLER.match(name))
         if not filler and (k >= len(window) or name != window[k].text):
             return None
-        for p in word:
-            label = SIL if filler or FILLER.match(p.name) else p.name
-            phones.append((label, p.start, p.duration, -1 if filler else k, p.score))
+        for phone, start, frames, score in states:
+            label = SIL if filler or FILLER.match(phone) else phone
+            phones.append((label, start, frames, -1 if filler else k, score))
         k += 0 if filler else 1
     return phones if k else None
 

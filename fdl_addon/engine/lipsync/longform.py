@@ -15,8 +15,11 @@ count. Two checks then guard each boundary between blocks:
 - the next block's grammar may also begin up to ``RECLAIM`` tokens early (taking back the previous
   block's last words) or one token late (leaving its first word to the previous block), though
   these entries are less likely than the usual one. If the sound says so, the previous block is
-  aligned again with those words fewer or more -- provided its own end check agrees -- and the
-  block keeps what it found from the corrected token (else it is aligned again from the usual one).
+  aligned again with those words fewer or more, and the block from its usual entry too; the pair
+  keeps the reading whose word passes score better over both blocks' audio, provided the previous
+  block's own end check agrees. (The entry alone was not enough: on real speech a line's last word
+  was taken over by the next block, squeezed into the silence before the next line, while the
+  word before it stretched over its sound.)
 
 So a wrong count costs at most a word or two near one boundary and cannot push the rest of the
 recording out of step. PocketSphinx's silence model can also swallow seconds of speech *inside*
@@ -25,10 +28,17 @@ pass put silence over speech, is decoded with a strict silence probability. A bl
 pause to end at (unbroken speech) ends at its quietest moment instead, its grammar must then end
 with a word, and it keeps only the words that end ``COMMIT_MARGIN`` before its end; the next block
 starts after them. The last block takes all remaining tokens.
+
+In a recording of ``LONG_RECORDING`` seconds or more, a block that ends in a pause gets its phones
+from a job (:mod:`.phone_worker`) that a second process runs while this one goes on with the next
+blocks' word passes (:mod:`.phone_jobs`); a job is sent once the next block can no longer take it
+back, and the phones are placed when every block is done. A shorter recording, and a block cut
+inside speech (whose phones decide where the next block starts), has its phone pass right away.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,6 +48,7 @@ from .audio import ALIGN_RATE as RATE
 from .audio import Audio, to_pcm16
 from .chunking import FRAME, Activity, audible, next_block
 from .decoder import Token, count_words
+from .phone_jobs import PhoneJobs
 from .timeline import SIL
 
 LEAD = 0.2                 # seconds of the pauses around a block's speech that are decoded too
@@ -53,19 +64,43 @@ RETRIES = 3                # passes with more words for a block that left speech
 SWALLOWED = 0.3            # seconds of speech inside a pass's silences that call for strict silence
 
 
+#: Recordings at least this long have the phone passes of their blocks that end in a pause run
+#: as jobs beside the word passes (:mod:`.phone_jobs`); shorter ones have them right away.
+LONG_RECORDING = 30.0
+
+
 @dataclass
 class _Block:
-    """One aligned block: where its audio is and which tokens and placed phones it holds."""
+    """One aligned block: where its audio is, which tokens it holds and how it finds its phones."""
 
     a: float                   # decoded audio [a, b] in seconds
     b: float
     pcm: bytes
     pos: int                   # first token
-    used: int                  # tokens taken
-    placed_from: int           # its first entry in the placed list
-    scores_from: int
     next_start: float          # where the next block starts
     ends: str                  # "pause", "cut" (inside speech) or "last" (the recording's end)
+    used: int = 0              # tokens taken
+    score: float = 0.0         # its word pass's path score (log)
+    phones: list | None = None  # its phones (token offsets from pos), or ...
+    job: tuple | None = None   # ... the job that finds them
+    number: int | None = None  # that job's number once it is sent
+
+
+@dataclass(frozen=True)
+class _Pass:
+    """What both passes over a block found: where it entered its grammar, how many tokens it took,
+    the word pass's path score, and the phones or the job that finds them."""
+
+    entry: int
+    count: int
+    score: float
+    phones: list | None
+    job: tuple | None
+
+
+def _score(dec) -> float:
+    """The log path score of the word pass ``dec`` holds (PocketSphinx gives it exponentiated)."""
+    return math.log(max(dec.hyp().score, 1e-300))
 
 
 def _left_over(seg, start: float, act: Activity) -> float:
@@ -157,9 +192,9 @@ def _corrected(window: list[Token], pcm: bytes, seg, start: float, act: Activity
 
 def _decode(window: list[Token], pcm: bytes, least: int | None, start: float, act: Activity, rate: float,
             ends: str, entries=(0,), usual: int = 0):
-    """Word and phone passes over one block: (entry, phones) or None. Unless the block is the last,
-    its end is verified and the count corrected (see the module doc); phones count tokens from the
-    entry. ``rate``: phones per second of speech."""
+    """The word pass over one block: (entry, decoder holding it, token count) or None. Unless the
+    block is the last, its end is verified and the count corrected (see the module doc).
+    ``rate``: phones per second of speech."""
     found = _first_pass(window, pcm, least, start, act, ends, entries, usual)
     if found is None:
         return None
@@ -173,15 +208,24 @@ def _decode(window: list[Token], pcm: bytes, least: int | None, start: float, ac
         else:              # the decoder now holds a refused retry: decode the first choice again
             least = None if least is None else max(1, least - entry)
             dec, seg = _first_pass(window, pcm, least, start, act, ends)
-    count = count_words(seg)
-    phones = sphinx.phone_pass(dec, window[:count], pcm)
-    if phones is None:                   # the phone pass lost its path: both passes, wider beam
-        dec = sphinx.decoder(sphinx.BEAMS[-1])
-        strict = not act.has_pause(start, start + len(pcm) / (2 * RATE))
-        silence = sphinx.STRICT_SILENCE_PROB if strict else sphinx.SILENCE_PROB
-        if sphinx.word_pass(dec, window[:count], pcm, None, silence_prob=silence) is not None:
-            phones = sphinx.phone_pass(dec, window[:count], pcm)
-    return None if phones is None else (entry, phones)
+    return entry, dec, count_words(seg)
+
+
+def _phones(dec, window: list[Token], pcm: bytes, start: float, act: Activity):
+    """The phone pass after the word pass ``dec`` holds (through ``window``), or where it loses its
+    path :func:`_phones_afresh`."""
+    phones = sphinx.phone_pass(dec, window, pcm)
+    return phones if phones is not None else _phones_afresh(window, pcm, start, act)
+
+
+def _phones_afresh(window: list[Token], pcm: bytes, start: float, act: Activity):
+    """Both passes through exactly ``window``, with the wider beam: the phones, or None."""
+    dec = sphinx.decoder(sphinx.BEAMS[-1])
+    strict = not act.has_pause(start, start + len(pcm) / (2 * RATE))
+    silence = sphinx.STRICT_SILENCE_PROB if strict else sphinx.SILENCE_PROB
+    if sphinx.word_pass(dec, window, pcm, None, silence_prob=silence) is None:
+        return None
+    return sphinx.phone_pass(dec, window, pcm)
 
 
 def _expected(tokens: list[Token], pos: int, phones: float) -> int:
@@ -211,65 +255,69 @@ def _commit(phones, start: float, end: float):
 
 
 class _Aligner:
-    """The block loop of :func:`align_blocks` and what it has placed so far."""
+    """The block loop of :func:`align_blocks` and what it has aligned so far."""
 
     def __init__(self, audio: Audio, tokens: list[Token], act: Activity, gain: float, max_chunk: float,
-                 phones_per_second: float, spread):
+                 phones_per_second: float, spread, jobs: PhoneJobs | None):
         self.audio, self.tokens, self.act, self.gain = audio, tokens, act, gain
-        self.max_chunk, self.rate, self.spread = max_chunk, phones_per_second, spread
-        self.placed: list[tuple[str, float, float, int]] = []
-        self.scores: list[tuple[int, int]] = []
+        self.max_chunk, self.rate, self.spread, self.jobs = max_chunk, phones_per_second, spread, jobs
+        self.done: list[_Block | list] = []          # in order: blocks, and spread tokens' placed phones
         self.problems: list[str] = []
 
-    def _place(self, block: _Block, phones) -> None:
-        """Add a block's phones (token offsets from ``block.pos``) and count its tokens."""
-        used = 0
-        for label, first, frames, k, score in phones:
-            s = block.a + first * FRAME + sphinx.FRAME_DELAY
-            e = min(s + frames * FRAME, block.next_start + sphinx.FRAME_DELAY)
-            self.placed.append((label, s, e, -1 if k < 0 else block.pos + k))
-            if k >= 0:
-                used = max(used, k + 1)
-                self.scores.append((score, frames))
-        block.used = used
+    def _aligned(self, block: _Block, window: list[Token], least: int | None, entries=(0,), usual: int = 0):
+        """Both passes over a block from ``window`` (see :func:`_decode`), or None."""
+        found = _decode(window, block.pcm, least, block.a, self.act, self.rate, block.ends, entries, usual)
+        if found is None:
+            return None
+        entry, dec, count = found
+        return self._pass(block, dec, window[entry:entry + count], entry)
 
-    def _redo(self, block: _Block, count: int) -> bool:
-        """Align an already placed block again with exactly ``count`` tokens, if its end check
-        accepts that; True when it was replaced."""
+    def _again(self, block: _Block, count: int):
+        """The word pass over an aligned block again with exactly ``count`` tokens: (decoder holding
+        it, those tokens), or None when the block's end check refuses that."""
         window = self.tokens[block.pos:block.pos + count]
         found = _first_pass(window, block.pcm, None, block.a, self.act, block.ends)
         if found is None or _verdict(found[1], window, block.a, self.act, block.ends) != 0:
-            return False
-        phones = sphinx.phone_pass(found[0], window, block.pcm)
-        if phones is None:
-            return False
-        del self.placed[block.placed_from:], self.scores[block.scores_from:]
-        self._place(block, phones)
-        return True
+            return None
+        return found[0], window
+
+    def _pass(self, block: _Block, dec, window: list[Token], entry: int = 0):
+        """What the word pass ``dec`` holds (through ``window``) gives a block: a :class:`_Pass` with
+        the phones or -- for a block of a long recording that ends in a pause -- the job that finds
+        them; None when the phone pass finds no path."""
+        score = _score(dec)
+        if self.jobs is not None and block.ends != "cut":
+            return _Pass(entry, len(window), score, None, sphinx.job(dec, window, block.pcm))
+        phones = _phones(dec, window, block.pcm, block.a, self.act)
+        return None if phones is None else _Pass(entry, len(window), score, phones, None)
 
     def _decode_block(self, block: _Block, window: list[Token], least: int | None, previous: _Block | None):
-        """The phones of a block (token offsets from ``block.pos``), or None. Where the block after
-        a checked one may begin a few tokens early or one late and does, the previous block is
-        aligned again and ``block.pos`` moves (see the module doc). A grammar with several entries
-        that finds no path is followed by one with the usual entry only."""
+        """:meth:`_aligned` for a block. The block after a checked one may begin a few tokens early
+        or one late (see the module doc); where it does, the previous block is aligned again with
+        those tokens fewer or more, and the pair keeps whichever of the two readings scores better
+        over both blocks' audio (the block from its usual entry is decoded for that). A grammar
+        with several entries that finds no path is followed by one with the usual entry only."""
         tokens, pos = self.tokens, block.pos
         after_pause = previous is not None and previous.ends == "pause"
         back = min(RECLAIM, previous.used - 1, pos) if after_pause else 0
         if back <= 0 or len(window) < 2:
-            result = _decode(window, block.pcm, least, block.a, self.act, self.rate, block.ends)
-            return None if result is None else result[1]
+            return self._aligned(block, window, least)
         wider = None if least is None else least + back
-        result = _decode(tokens[pos - back:pos + len(window)], block.pcm, wider, block.a, self.act, self.rate,
-                         block.ends, tuple(range(back + 2)), back)
-        shift = 0 if result is None else result[0] - back
-        if result is not None and not shift:
-            return result[1]
-        if shift and self._redo(previous, previous.used + shift):
-            block.pos = pos + shift
-            block.placed_from, block.scores_from = len(self.placed), len(self.scores)
-            return result[1]                # its phones count from the entry: the corrected token
-        result = _decode(window, block.pcm, least, block.a, self.act, self.rate, block.ends)
-        return None if result is None else result[1]
+        moved = self._aligned(block, tokens[pos - back:pos + len(window)], wider, tuple(range(back + 2)), back)
+        shift = 0 if moved is None else moved.entry - back
+        if not shift:
+            return moved if moved is not None else self._aligned(block, window, least)
+        usual = self._aligned(block, window, least)
+        again = self._again(previous, previous.used + shift)
+        if again is None or (usual is not None and _score(again[0]) + moved.score <= previous.score + usual.score):
+            return usual
+        replaced = self._pass(previous, *again)
+        if replaced is None:
+            return usual
+        previous.used, previous.score = replaced.count, replaced.score
+        previous.phones, previous.job = replaced.phones, replaced.job
+        block.pos = pos + shift
+        return moved                        # its token count starts at the entry: the corrected token
 
     def run(self):
         tokens, act, duration = self.tokens, self.act, self.audio.duration
@@ -284,8 +332,7 @@ class _Aligner:
             a, b = span or (start, end)
             rate = self.audio.rate
             pcm = to_pcm16(self.audio.samples[int(round(a * rate)):int(round(b * rate))], self.gain)
-            ends = "last" if last else "pause" if at_pause else "cut"
-            block = _Block(a, b, pcm, pos, 0, len(self.placed), len(self.scores), end, ends)
+            block = _Block(a, b, pcm, pos, end, "last" if last else "pause" if at_pause else "cut")
             expected = _expected(tokens, pos, act.speech_between(a, b) * self.rate)
             if last:
                 window, least = tokens[pos:], None
@@ -293,25 +340,61 @@ class _Aligner:
                 stop = pos + int(np.ceil(SPREAD[1] * expected)) + EXTRA
                 window = tokens[pos:stop if len(tokens) - stop > EXTRA else len(tokens)]
                 least = max(1, int(SPREAD[0] * expected) - 1)
-            phones = self._decode_block(block, window, least, previous)
+            result = self._decode_block(block, window, least, previous)
+            self._send(previous)            # it can no longer be aligned again
             pos = block.pos
-            if phones is None:
+            if result is None:
                 share = window if last else window[:expected]
                 self.problems.append(f"no acoustic match for the words between {a:.1f} s and {b:.1f} s")
-                self.placed += [(ph, s, e, pos + k) for ph, s, e, k in self.spread(share, a, b)]
+                self.done.append([(ph, s, e, pos + k) for ph, s, e, k in self.spread(share, a, b)])
                 pos += len(share)
                 start, previous = end, None
                 continue
-            if not at_pause and not last:
-                committed = _commit(phones, a, b)
+            block.used, block.score, block.phones, block.job = result.count, result.score, result.phones, result.job
+            if block.ends == "cut":
+                committed = _commit(block.phones, a, b)
                 if committed is not None:
-                    phones, block.next_start = committed
-            self._place(block, phones)
+                    block.phones, block.next_start = committed
+                    block.used = 1 + max(k for *_, k, _ in block.phones)
+            self.done.append(block)
             pos += block.used
             start, previous = block.next_start, block
+        self._send(previous)
         if pos >= len(tokens) and act.speech_between(start, duration) > 1.0:
             self.problems.append(f"speech after the last word, from {start:.1f} s")
-        return self.placed, self.scores, self.problems, pos
+        return *self._placed(), self.problems, pos
+
+    def _send(self, block: _Block | None) -> None:
+        if block is not None and block.job is not None and block.number is None:
+            block.number = self.jobs.add(block.job)
+
+    def _placed(self):
+        """The placed phones (label, start, end, token index or -1) in seconds and the (score,
+        frames) of every speech phone, block after block, once every job has its phones."""
+        rows = self.jobs.results() if self.jobs is not None else []
+        placed, scores = [], []
+        for block in self.done:
+            if isinstance(block, list):
+                placed += block
+                continue
+            phones = block.phones
+            if block.number is not None:
+                window = self.tokens[block.pos:block.pos + block.used]
+                phones = sphinx.phones_of(rows[block.number], window)
+                if phones is None:
+                    phones = _phones_afresh(window, block.pcm, block.a, self.act)
+                if phones is None:
+                    self.problems.append(f"no acoustic match for the words between {block.a:.1f} s and "
+                                         f"{block.b:.1f} s")
+                    placed += [(ph, s, e, block.pos + k) for ph, s, e, k in self.spread(window, block.a, block.b)]
+                    continue
+            for label, first, frames, k, score in phones:
+                s = block.a + first * FRAME + sphinx.FRAME_DELAY
+                e = min(s + frames * FRAME, block.next_start + sphinx.FRAME_DELAY)
+                placed.append((label, s, e, -1 if k < 0 else block.pos + k))
+                if k >= 0:
+                    scores.append((score, frames))
+        return placed, scores
 
 
 def align_blocks(audio: Audio, tokens: list[Token], act: Activity, gain: float, max_chunk: float,
@@ -322,4 +405,9 @@ def align_blocks(audio: Audio, tokens: list[Token], act: Activity, gain: float, 
     in seconds, the (score, frames) of every speech phone, what looked wrong, and how many tokens
     were placed (the rest found no audio). ``spread(window, start, end)`` places tokens where no
     acoustic path exists."""
-    return _Aligner(audio, tokens, act, gain, max_chunk, phones_per_second, spread).run()
+    jobs = PhoneJobs(sphinx.JOB_SETTINGS) if audio.duration >= LONG_RECORDING else None
+    try:
+        return _Aligner(audio, tokens, act, gain, max_chunk, phones_per_second, spread, jobs).run()
+    finally:
+        if jobs is not None:
+            jobs.close()

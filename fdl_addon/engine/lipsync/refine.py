@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .chunking import FRAME, percentile
+from .chunking import FRAME, level_db, percentile
 from .decoder import MIN_PHONE_FRAMES
 from .timeline import SIL, Phone
 
@@ -81,7 +81,7 @@ def envelope(samples: np.ndarray, rate: int) -> np.ndarray:
         csum = np.concatenate([[0.0], np.cumsum(np.square(piece, dtype=np.float64))])
         starts = np.arange(k1 - k0) * hop
         out[k0:k1] = (csum[starts + win] - csum[starts]) / win
-    return 10.0 * np.log10(np.maximum(out, 1e-12))
+    return level_db(out)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:

@@ -1,0 +1,73 @@
+"""A long recording's phone passes run as jobs in a second process: on time against hand labels,
+the same alignment wherever the jobs ran (worker, this process, no worker at all), and close to
+the phone passes run in place."""
+
+import sys
+import warnings
+
+import numpy as np
+import pytest
+from fdltest import SHARED
+
+from fdl_addon.engine.lipsync import Aligner
+from fdl_addon.engine.lipsync import longform, phone_jobs
+from fdl_addon.engine.lipsync.audio import read_audio
+
+REAL = SHARED / "real-speech"
+pytestmark = pytest.mark.skipif(not REAL.is_dir(), reason="needs ../shared/real-speech")
+
+
+@pytest.fixture(scope="module")
+def joined():
+    """About 40 s of real utterances joined by pauses: (samples, rate, transcript, the
+    hand-labelled (word, start, end) in the joined recording)."""
+    rng = np.random.default_rng(3)
+    pieces, text, truth, t = [], [], [], 0.0
+    for wav in sorted(REAL.glob("*.wav"))[::6]:
+        if "-" in wav.with_suffix(".txt").read_text():     # the labels split hyphenated words
+            continue
+        audio = read_audio(wav)
+        for line in wav.with_suffix(".wrd").read_text().splitlines():
+            a, b, word = line.split()
+            truth.append((word, t + int(a) / audio.rate, t + int(b) / audio.rate))
+        pause = np.zeros(int(rng.uniform(0.3, 0.8) * audio.rate), np.float32)
+        pieces += [audio.samples, pause]
+        text.append(wav.with_suffix(".txt").read_text().strip())
+        t += (len(audio.samples) + len(pause)) / audio.rate
+        if t >= 40:
+            break
+    assert t >= longform.LONG_RECORDING
+    return np.concatenate(pieces), audio.rate, " ".join(text), truth
+
+
+def _align(joined):
+    samples, rate, text, _ = joined
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return Aligner().align(samples, text, rate=rate)
+
+
+def test_jobs_place_every_word_on_time(joined):
+    *_, truth = joined
+    found = _align(joined).words()
+    assert [w.lower() for _, w, _, _ in found] == [w for w, _, _ in truth]
+    ends = np.abs([e - te for (_, _, _, e), (_, _, te) in zip(found, truth, strict=True)]) * 1000
+    assert np.median(ends) <= 15 and np.percentile(ends, 90) <= 50, (np.median(ends), np.percentile(ends, 90))
+
+
+def test_the_alignment_does_not_depend_on_where_the_jobs_ran(joined, monkeypatch):
+    shared = _align(joined).phones
+    with monkeypatch.context() as m:
+        m.setattr(phone_jobs, "AHEAD", 0)              # the worker gets none: all run here
+        assert _align(joined).phones == shared
+    with monkeypatch.context() as m:
+        m.setattr(sys, "executable", str(REAL / "no-python-here"))   # no worker can start
+        assert _align(joined).phones == shared
+
+
+def test_jobs_agree_with_the_phone_passes_in_place(joined, monkeypatch):
+    jobs = _align(joined).words()
+    monkeypatch.setattr(longform, "LONG_RECORDING", float("inf"))
+    in_place = _align(joined).words()
+    moved = np.abs([a[3] - b[3] for a, b in zip(jobs, in_place, strict=True)])
+    assert np.mean(moved <= 0.01) >= 0.95 and moved.max() <= 0.06
