@@ -22,11 +22,13 @@ regions 3-4) and over all:
 
 Then audio-only (no transcript: words recognised first) on the clean set: word error rate and the
 same frame figures; and the speed: one ``align`` command on a ~3 s line in a fresh process, and
-the same line with PocketSphinx alone in a fresh process (median of 3 each, bytecode compiled
-beforehand as in an installed package); lines aligned one after
+the same line with PocketSphinx alone in a fresh process (median of 7 each, taking turns, bytecode
+compiled beforehand as in an installed package); lines aligned one after
 another in one process (seconds per line, both); and a 10-minute recording made of the set's
-utterances joined by pauses (real-time factor, and PocketSphinx alone on the same utterances one by
-one, as it cannot take ten minutes at once).
+utterances joined by pauses of their own room tone: real-time factor and the figures above against
+the labels, with the phone passes beside the word passes (a second process) and all passes in turn
+(the previous version), and PocketSphinx alone on the same utterances one by one (it cannot take
+ten minutes at once).
 
     .venv/bin/python bench/lipsync_real.py [--noise white,babble,hum] [--limit N] [--no-speed]
         [--no-audio-only] [--set DIR]
@@ -54,6 +56,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from fdl_addon.engine.lipsync import longform  # noqa: E402
 from fdl_addon.engine.lipsync.align import Aligner  # noqa: E402
 from fdl_addon.engine.lipsync.audio import read_audio, to_pcm16  # noqa: E402
 from fdl_addon.engine.lipsync.coarticulation import frame_times, mouth_track  # noqa: E402
@@ -375,18 +378,20 @@ print(len(list(dec.get_alignment())))
 """
 
 
-def fresh_process_seconds(command: list[str], cache: Path, times: int = 3) -> float:
-    """Median wall time of ``command`` in a fresh process, after one untimed run that compiles the
-    bytecode (into ``cache``, as an installed package has it), so both sides start alike."""
+def fresh_process_seconds(commands: list[list[str]], cache: Path, times: int = 7) -> list[float]:
+    """Median wall time of each command in a fresh process, the commands taking turns ``times``
+    times (so a busy moment of the machine falls on both alike), after one untimed round that
+    compiles the bytecode (into ``cache``, as an installed package has it)."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     env["PYTHONPYCACHEPREFIX"] = str(cache)
-    out = []
+    out: list[list[float]] = [[] for _ in commands]
     for k in range(times + 1):
-        t = time.perf_counter()
-        subprocess.run(command, check=True, capture_output=True, cwd=REPO, env=env)
-        if k:
-            out.append(time.perf_counter() - t)
-    return statistics.median(out)
+        for command, seconds in zip(commands, out, strict=True):
+            t = time.perf_counter()
+            subprocess.run(command, check=True, capture_output=True, cwd=REPO, env=env)
+            if k:
+                seconds.append(time.perf_counter() - t)
+    return [statistics.median(seconds) for seconds in out]
 
 
 def run_speed(utts: list[Utterance], folder: Path, aligner: Aligner, dec) -> None:
@@ -397,10 +402,10 @@ def run_speed(utts: list[Utterance], folder: Path, aligner: Aligner, dec) -> Non
     wav, txt = folder / f"{line.name}.wav", folder / f"{line.name}.txt"
     with tempfile.TemporaryDirectory() as tmp:
         cache = Path(tmp) / "pycache"
-        ours = fresh_process_seconds([sys.executable, "-m", "fdl_addon.engine", "align", str(wav), str(txt),
-                                      "--phonemes", str(Path(tmp) / "out.tsv")], cache)
-        alone = fresh_process_seconds([sys.executable, "-c", _SPHINX_ALONE, str(wav), str(txt)], cache)
-        print(f"\n== speed\n  one call on a {line.duration:.1f} s line, fresh process (median of 3): "
+        ours, alone = fresh_process_seconds([[sys.executable, "-m", "fdl_addon.engine", "align", str(wav), str(txt),
+                                              "--phonemes", str(Path(tmp) / "out.tsv")],
+                                             [sys.executable, "-c", _SPHINX_ALONE, str(wav), str(txt)]], cache)
+        print(f"\n== speed\n  one call on a {line.duration:.1f} s line, fresh process (median of 7, taking turns): "
               f"align {ours:.2f} s, PocketSphinx alone {alone:.2f} s")
         t = time.perf_counter()
         total = 0.0
@@ -417,31 +422,47 @@ def run_speed(utts: list[Utterance], folder: Path, aligner: Aligner, dec) -> Non
         print(f"  {len(utts)} lines in one process ({total:.0f} s of speech): Aligner {ours / len(utts):.3f} s a "
               f"line (RTF {ours / total:.3f}), PocketSphinx alone {alone / len(utts):.3f} s a line "
               f"(RTF {alone / total:.3f})")
-        rng = np.random.default_rng(7)
-        pieces, text, seconds = [], [], 0.0
-        while seconds < 600:
-            for utt in utts:
-                pause = np.zeros(int(rng.uniform(0.2, 0.8) * RATE), np.float32)
-                pieces += [utt.samples, pause]
-                text.append(utt.text)
-                seconds += utt.duration + len(pause) / RATE
-                if seconds >= 600:
-                    break
-        samples = np.concatenate(pieces)
+        long = joined(utts, 600.0, np.random.default_rng(7))
         path = Path(tmp) / "long.wav"
         with wave.open(str(path), "wb") as w:
             w.setnchannels(1)
             w.setsampwidth(2)
             w.setframerate(RATE)
-            w.writeframes(to_pcm16(samples))
-        t = time.perf_counter()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            result = aligner.align(path, " ".join(text))
-        wall = time.perf_counter() - t
-        minutes = len(samples) / RATE / 60
-        print(f"  {minutes:.1f}-minute recording ({len(result.words())} words): RTF {wall / (60 * minutes):.4f} "
-              f"({wall:.1f} s, file reading included); PocketSphinx alone, line by line: RTF {alone / total:.4f}")
+            w.writeframes(to_pcm16(long.samples))
+        minutes = long.duration / 60
+        print(f"  {minutes:.1f}-minute recording ({len(long.words)} words; file reading included):")
+        for label, at in (("phone passes beside the word passes", longform.LONG_RECORDING),
+                          ("all passes in turn (the previous version)", float("inf"))):
+            longform.LONG_RECORDING = at
+            tally = Tally()
+            t = time.perf_counter()
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                result = aligner.align(path, long.text)
+            wall = time.perf_counter() - t
+            tally.add_words(long, project_words(result, long))
+            tally.add_frames(long, result.phones)
+            print(f"    {label}: RTF {wall / (60 * minutes):.4f} ({wall:.1f} s); {tally.line()}")
+        print(f"    PocketSphinx alone, line by line: RTF {alone / total:.4f}")
+
+
+def joined(utts: list[Utterance], seconds: float, rng: np.random.Generator) -> Utterance:
+    """The utterances, over and over, joined by 0.2-0.8 s pauses of their own room tone (the
+    labelled silence each opens with) until ``seconds`` are reached, with their labels moved."""
+    pieces, text, words, phones, t = [], [], [], [], 0.0
+    while t < seconds:
+        for utt in utts:
+            words += [(w, a + t, b + t) for w, a, b in utt.words]
+            phones += [(a + t, b + t, p) for a, b, p in utt.phones]
+            tone = utt.samples[:int(utt.phones[0][1] * RATE)]
+            pause = np.resize(tone, int(rng.uniform(0.2, 0.8) * RATE))
+            phones.append((t + len(utt.samples) / RATE, t + (len(utt.samples) + len(pause)) / RATE, "pau"))
+            pieces += [utt.samples, pause]
+            text.append(utt.text)
+            t += (len(utt.samples) + len(pause)) / RATE
+            if t >= seconds:
+                break
+    return Utterance("joined", "all", np.concatenate(pieces), " ".join(text), words, phones)
 
 
 def main() -> None:

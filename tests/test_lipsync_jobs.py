@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 from fdltest import SHARED
 
-from fdl_addon.engine.lipsync import Aligner
-from fdl_addon.engine.lipsync import longform, phone_jobs
+from fdl_addon.engine.lipsync import Aligner, longform, phone_jobs
 from fdl_addon.engine.lipsync.audio import read_audio
 
 REAL = SHARED / "real-speech"

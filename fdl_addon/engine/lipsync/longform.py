@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -48,8 +49,10 @@ from .audio import ALIGN_RATE as RATE
 from .audio import Audio, to_pcm16
 from .chunking import FRAME, Activity, audible, next_block
 from .decoder import Token, count_words
-from .phone_jobs import PhoneJobs
 from .timeline import SIL
+
+if TYPE_CHECKING:
+    from .phone_jobs import PhoneJobs
 
 LEAD = 0.2                 # seconds of the pauses around a block's speech that are decoded too
 SPREAD = (0.5, 1.6)        # a block takes between these multiples of its expected token count
@@ -405,7 +408,10 @@ def align_blocks(audio: Audio, tokens: list[Token], act: Activity, gain: float, 
     in seconds, the (score, frames) of every speech phone, what looked wrong, and how many tokens
     were placed (the rest found no audio). ``spread(window, start, end)`` places tokens where no
     acoustic path exists."""
-    jobs = PhoneJobs(sphinx.JOB_SETTINGS) if audio.duration >= LONG_RECORDING else None
+    jobs = None
+    if audio.duration >= LONG_RECORDING:
+        from .phone_jobs import PhoneJobs  # (its process and threads: not for short lines)
+        jobs = PhoneJobs(sphinx.JOB_SETTINGS)
     try:
         return _Aligner(audio, tokens, act, gain, max_chunk, phones_per_second, spread, jobs).run()
     finally:

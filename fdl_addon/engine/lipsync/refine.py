@@ -153,7 +153,7 @@ def periodicity(samples: np.ndarray, rate: int, t0: float, t1: float) -> float:
         lagged = np.lib.stride_tricks.sliding_window_view(x, win)[lo:hi]       # one row per lag
         energy = float(head @ head) * np.einsum("ij,ij->i", lagged, lagged)
         values.append(float(np.max(lagged @ head / np.sqrt(energy + 1e-12))) if energy.max() > 0.0 else 0.0)
-    return float(np.median(values)) if values else 0.0
+    return percentile(values, 50) if values else 0.0
 
 
 def _offset(level: np.ndarray, peak: int, hi: int, threshold: float) -> int | None:
@@ -222,7 +222,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         if not pa < a < b:
             return None
         floor = percentile(level[pa:b], FLOOR_PERCENTILE)
-        if np.median(level[a:b]) >= floor + SILENT_SHARE * (level[pa] - floor):
+        if percentile(level[a:b], 50) >= floor + SILENT_SHARE * (level[pa] - floor):
             return None
         limit = threshold(pa, floor)
         off = _offset(level, pa, b, limit)
