@@ -18,8 +18,9 @@ pytestmark = pytest.mark.skipif(not REAL.is_dir(), reason="needs ../shared/real-
 
 @pytest.fixture(scope="module")
 def joined():
-    """About 40 s of real utterances joined by pauses: (samples, rate, transcript, the
-    hand-labelled (word, start, end) in the joined recording)."""
+    """About 40 s of real utterances joined by pauses of digital silence, as when lines are put
+    together in an editor: (samples, rate, transcript, the hand-labelled (word, start, end) in the
+    joined recording)."""
     rng = np.random.default_rng(3)
     pieces, text, truth, t = [], [], [], 0.0
     for wav in sorted(REAL.glob("*.wav"))[::6]:
@@ -52,6 +53,7 @@ def test_jobs_place_every_word_on_time(joined):
     assert [w.lower() for _, w, _, _ in found] == [w for w, _, _ in truth]
     ends = np.abs([e - te for (_, _, _, e), (_, _, te) in zip(found, truth, strict=True)]) * 1000
     assert np.median(ends) <= 15 and np.percentile(ends, 90) <= 50, (np.median(ends), np.percentile(ends, 90))
+    assert ends.max() <= 500            # no line's last word taken over by the next line
 
 
 def test_the_alignment_does_not_depend_on_where_the_jobs_ran(joined, monkeypatch):
