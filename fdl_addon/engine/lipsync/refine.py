@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .chunking import FRAME, percentile
+from .chunking import FRAME, level_db, percentile
 from .decoder import MIN_PHONE_FRAMES
 from .timeline import SIL, Phone
 
@@ -81,7 +81,7 @@ def envelope(samples: np.ndarray, rate: int) -> np.ndarray:
         csum = np.concatenate([[0.0], np.cumsum(np.square(piece, dtype=np.float64))])
         starts = np.arange(k1 - k0) * hop
         out[k0:k1] = (csum[starts + win] - csum[starts]) / win
-    return 10.0 * np.log10(np.maximum(out, 1e-12))
+    return level_db(out)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -153,7 +153,7 @@ def periodicity(samples: np.ndarray, rate: int, t0: float, t1: float) -> float:
         lagged = np.lib.stride_tricks.sliding_window_view(x, win)[lo:hi]       # one row per lag
         energy = float(head @ head) * np.einsum("ij,ij->i", lagged, lagged)
         values.append(float(np.max(lagged @ head / np.sqrt(energy + 1e-12))) if energy.max() > 0.0 else 0.0)
-    return float(np.median(values)) if values else 0.0
+    return percentile(values, 50) if values else 0.0
 
 
 def _offset(level: np.ndarray, peak: int, hi: int, threshold: float) -> int | None:
@@ -222,7 +222,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         if not pa < a < b:
             return None
         floor = percentile(level[pa:b], FLOOR_PERCENTILE)
-        if np.median(level[a:b]) >= floor + SILENT_SHARE * (level[pa] - floor):
+        if percentile(level[a:b], 50) >= floor + SILENT_SHARE * (level[pa] - floor):
             return None
         limit = threshold(pa, floor)
         off = _offset(level, pa, b, limit)
