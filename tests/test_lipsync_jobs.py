@@ -3,14 +3,17 @@ the same alignment wherever the jobs ran (worker, this process, no worker at all
 the phone passes run in place."""
 
 import sys
+import time
 import warnings
 
 import numpy as np
 import pytest
 from fdltest import SHARED
 
-from fdl_addon.engine.lipsync import Aligner, longform, phone_jobs
-from fdl_addon.engine.lipsync.audio import read_audio
+from fdl_addon.engine.lipsync import Aligner, longform, phone_jobs, phone_worker
+from fdl_addon.engine.lipsync import decoder as sphinx
+from fdl_addon.engine.lipsync.audio import read_audio, to_pcm16
+from fdl_addon.engine.lipsync.text import normalise
 
 REAL = SHARED / "real-speech"
 pytestmark = pytest.mark.skipif(not REAL.is_dir(), reason="needs ../shared/real-speech")
@@ -72,3 +75,25 @@ def test_jobs_agree_with_the_phone_passes_in_place(joined, monkeypatch):
     in_place = _align(joined).words()
     moved = np.abs([a[3] - b[3] for a, b in zip(jobs, in_place, strict=True)])
     assert np.mean(moved <= 0.01) >= 0.95 and moved.max() <= 0.06
+
+
+def test_jobs_a_dying_worker_left_unanswered_run_here():
+    made = []
+    for wav in sorted(REAL.glob("*.wav"))[:6]:
+        pcm = to_pcm16(read_audio(wav).samples)
+        tokens = sphinx.tokens_of(normalise(wav.with_suffix(".txt").read_text()))
+        dec = sphinx.decoder(sphinx.BEAMS[0])
+        assert sphinx.word_pass(dec, tokens, pcm) is not None
+        made.append(sphinx.job(dec, tokens, pcm))
+    jobs = phone_jobs.PhoneJobs(sphinx.JOB_SETTINGS)
+    for job in made:
+        jobs.add(job)
+    deadline = time.monotonic() + 30
+    while not jobs._rows and time.monotonic() < deadline:       # the worker has answered one
+        time.sleep(0.01)
+    jobs._proc.kill()
+    rows = jobs.results()
+    assert rows == [phone_worker.run_job(sphinx.JOB_SETTINGS, job) for job in made]
+    assert all(sphinx.phones_of(r, t) is not None for r, t in
+               zip(rows, [sphinx.tokens_of(normalise(w.with_suffix(".txt").read_text()))
+                          for w in sorted(REAL.glob("*.wav"))[:6]], strict=True))

@@ -5,9 +5,9 @@ pass of a block that ends in a pause needs nothing from the blocks after it. So 
 the block's audio, the exact word sequence its word pass found (silences and each word's
 pronunciation variant included), the pronunciations of those words and the cepstral mean the word
 pass left. :func:`run_job` decodes that sequence as the only path of a grammar, which puts the
-decoder where the word pass left it, and runs the phone pass (:func:`align_states`). It sets the
-cepstral mean first, so the phones depend on the job alone and a job gives the same phones in
-either process.
+decoder where the word pass left it, and runs the phone pass (:func:`align_states`). It starts
+the features afresh and sets the cepstral mean first, so the phones depend on the job alone and a
+job gives the same phones in either process.
 
 :mod:`.phone_jobs` starts this file as a child process (``python -S phone_worker.py``) and talks to
 it over its standard input and output: first the decoder settings, then one job after another, each
@@ -61,6 +61,7 @@ def run_job(settings: list[dict], job) -> list | None:
                 dec.add_word(name, phones, True)
         dec.add_fsg(EXACT, dec.create_fsg(EXACT, 0, len(words), [(k, k + 1, 1.0, w) for k, w in enumerate(words)]))
         dec.activate_search(EXACT)
+        dec.reinit_feat()                # no noise estimate carried over from the jobs before
         dec.set_cmn(cmn)
         dec.start_utt()
         dec.process_raw(pcm, full_utt=True)
