@@ -26,6 +26,10 @@ import tomllib
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from fdl_addon.assets import FOLDERS  # noqa: E402  (the package imports no bpy)
+
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 
 # The dependencies bundled as wheels, pinned. OpenCV: the plain headless build is the smallest one
@@ -38,10 +42,9 @@ REQUIREMENTS = ("lupa==2.8", "opencv-python-headless==4.11.0.86", "pocketsphinx=
                 "soundfile==0.14.0", "cffi==2.1.1", "pycparser==3.12")
 #: The Pythons of the supported Blenders: 4.5 LTS embeds 3.11, 5.1 to 5.3 embed 3.13.
 PYTHON_VERSIONS = ("3.11", "3.13")
-#: What goes into ``fdl_addon/assets/``: folder there -> (repository folder, file patterns).
-ASSETS = {"heads": ("rigs", ("*.blend",)),
-          "sample_scenes": ("sample_scenes", ("*.fdl", "*.sb", "*.txt", "*.wav")),
-          "pictures": ("pictures", ("*.png",))}
+#: What goes into ``fdl_addon/assets/``: folder there -> the patterns of the files copied from the
+#: repository folder that :data:`fdl_addon.assets.FOLDERS` names.
+ASSETS = {"heads": ("*.blend",), "sample_scenes": ("*.fdl", "*.sb", "*.txt", "*.wav"), "pictures": ("*.png",)}
 
 # Blender platform -> the wheel platform tags pip may pick for it. pip extends a macOS tag to the
 # older macOS releases itself; manylinux tags are listed one by one (Blender needs glibc 2.28).
@@ -182,10 +185,10 @@ def stage(stage_dir: Path, wheels: list[Path], platforms: list[str]) -> Path:
     if root.exists():
         shutil.rmtree(root)
     shutil.copytree(REPO / "fdl_addon", root, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-    for name, (source, patterns) in ASSETS.items():
+    for name, patterns in ASSETS.items():
         (root / "assets" / name).mkdir(parents=True)
         for pattern in patterns:
-            for path in sorted((REPO / source).glob(pattern)):
+            for path in sorted((REPO / FOLDERS[name]).glob(pattern)):
                 shutil.copy2(path, root / "assets" / name / path.name)
     relative = []
     if wheels:
