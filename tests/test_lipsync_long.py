@@ -10,10 +10,15 @@ import wave
 
 import numpy as np
 import pytest
+from fdltest import SHARED
 
-from fdl_addon.engine.lipsync import LipSyncModule, TranscriptMismatchWarning, align_files
+from fdl_addon.engine.lipsync import LipSyncModule, TranscriptMismatchWarning, align_files, longform
+from fdl_addon.engine.lipsync import decoder as sphinx
 from fdl_addon.engine.lipsync.align import _make_room
+from fdl_addon.engine.lipsync.audio import read_audio, to_pcm16
+from fdl_addon.engine.lipsync.chunking import activity, pauses
 from fdl_addon.engine.lipsync.coarticulation import frame_times
+from fdl_addon.engine.lipsync.text import normalise
 
 pytestmark = pytest.mark.skipif(not shutil.which("espeak-ng"), reason="needs espeak-ng")
 
@@ -22,6 +27,7 @@ WORDS = ("bob moved five boxes of blue paper over the river before noon people m
          "open simple about between problem table garden yellow orange purple brown moon soup room "
          "wolf woman warm thumb jump stop map ship fish leaf wave love seven twelve power flower").split()
 RATE = 22050
+REAL = SHARED / "real-speech"
 
 
 def espeak(text, path, voice="en-us", speed=175):
@@ -112,3 +118,34 @@ def test_words_the_audio_ran_out_for_get_room_at_the_end():
     assert start == pytest.approx(9.5)
     assert all(e > s for _, s, e, _ in squeezed) and squeezed[-1][2] <= 9.5 + 1e-9
     assert [k for *_, k in squeezed] == list(range(100)) and squeezed[0] == placed[0]
+
+
+def test_a_click_in_a_pause_is_no_speech():
+    rate = 16000
+    t = np.arange(int(0.6 * rate)) / rate
+    vowel = 0.3 * np.sin(2 * np.pi * 150 * t) * np.sin(2 * np.pi * 3 * t) ** 2
+    pause = np.random.default_rng(1).normal(0, 1e-4, int(0.6 * rate))
+    for at in (0.2, 0.32):                                   # two lip smacks, 20 ms each
+        pause[int(at * rate):int((at + 0.02) * rate)] += np.random.default_rng(2).normal(0, 0.05, int(0.02 * rate))
+    found = pauses(activity(np.concatenate([vowel, pause, vowel]).astype(np.float32), rate))
+    assert any(a <= 0.7 and b >= 1.1 for a, b in found), found
+
+
+@pytest.mark.skipif(not REAL.is_dir(), reason="needs ../shared/real-speech")
+def test_a_block_that_took_too_few_words_and_then_too_many_finds_the_count_between():
+    """Two real lines in one block, whose first word pass took only the first line's words; the
+    retries may overshoot (here: the speaking rate of the rest of a recording twice as fast)."""
+    lines = [REAL / "dr1-mcpm0_sa2", REAL / "dr1-mcpm0_sx24"]
+    gap = np.zeros(8000, np.float32)
+    samples = np.concatenate([read_audio(lines[0].with_suffix(".wav")).samples, gap,
+                              read_audio(lines[1].with_suffix(".wav")).samples, gap])
+    texts = [line.with_suffix(".txt").read_text() for line in lines] + ["Should giraffes be kept in small zoos?"]
+    tokens = sphinx.tokens_of(normalise(" ".join(texts)))
+    first, both = (len(sphinx.tokens_of(normalise(" ".join(texts[:k])))) for k in (1, 2))
+    act, pcm = activity(samples, 16000), to_pcm16(samples)
+    seg = sphinx.word_pass(sphinx.decoder(sphinx.BEAMS[0]), tokens[:first], pcm)
+    assert longform._verdict(seg, tokens, 0.0, act) == 1                 # the second line left over
+    rate = sum(len(t.phones) for t in tokens[:both]) / (act.speech.sum() * 0.01)
+    for faster in (1.0, 2.0):
+        found = longform._corrected(tokens, pcm, seg, 0.0, act, rate * faster, "pause")
+        assert found is not None and longform.count_words(found[1]) == both

@@ -4,7 +4,8 @@ PocketSphinx's phone alignment keeps a back-pointer per state and frame, so its 
 (words x frames); a recording is therefore aligned in blocks of a few seconds (``BLOCK``, at most
 ``MAX_CHUNK``) that end in the middle of pauses, where no word is split (see :mod:`.longform`). The
 detector works on 10 ms frames with thresholds relative to the recording's own noise floor and peak
-level, so it copes with digital silence (synthetic speech) and with a noisy room alike.
+level, so it copes with digital silence (synthetic speech) and with a noisy room alike; loud
+stretches shorter than ``MIN_SPEECH`` (clicks, lip smacks) do not count as speech.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ import numpy as np
 
 FRAME = 0.01               # seconds per analysis frame (PocketSphinx's frame rate too)
 MIN_PAUSE = 0.15           # shorter quiet stretches are closures inside speech, not pauses
+MIN_SPEECH = 0.04          # shorter loud stretches are clicks, not speech
+DIGITAL_SILENCE = 1e-10    # mean-square power (-100 dBFS) below the quietest 16-bit recording
 MAX_CHUNK = 20.0           # longest stretch aligned in one PocketSphinx pass
 #: A block ends in the longest pause between these many seconds after its start where there is one
 #: (a shorter block means fewer tokens to choose from and a cheaper phone pass; 5-12 s blocks
@@ -68,11 +71,12 @@ def percentile(values: np.ndarray, q: float) -> float:
 
 
 def level_db(power: np.ndarray) -> np.ndarray:
-    """Mean-square powers in dB full scale, with digital silence (exactly zero power) as quiet as
-    the recording's quietest sound: lines joined with digital silence would otherwise put the
-    noise floor far below the room tone the recording really has, which then looks like speech."""
+    """Mean-square powers in dB full scale, with digital silence -- quieter than 16-bit audio can
+    be (``DIGITAL_SILENCE``: what is left of exact zeros once the mean is taken off) -- as quiet as
+    the recording's quietest sound. Lines joined with digital silence would otherwise put the noise
+    floor far below the room tone the recording really has, which then looks like speech."""
     out = 10.0 * np.log10(np.maximum(power, 1e-12))
-    silent = power <= 0.0
+    silent = power < DIGITAL_SILENCE
     if silent.any() and not silent.all():
         out[silent] = percentile(out[~silent], 5)
     return out
@@ -101,7 +105,7 @@ def activity(samples: np.ndarray, rate: int) -> Activity:
     floor = max(percentile(level, 5), -90.0)
     peak = percentile(level, 98)
     threshold = max(floor + 0.3 * (peak - floor), peak - 40.0)
-    speech = level > threshold
+    speech = _drop_blips(level > threshold, int(round(MIN_SPEECH / FRAME)))
     speech = _close_gaps(speech, int(MIN_PAUSE / FRAME))
     return Activity(level, speech)
 
@@ -111,6 +115,16 @@ def _runs(mask: np.ndarray, value: bool) -> list[tuple[int, int]]:
     padded = np.concatenate([[False], mask == value, [False]]).astype(np.int8)
     edges = np.flatnonzero(np.diff(padded))
     return list(zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True))
+
+
+def _drop_blips(speech: np.ndarray, shortest: int) -> np.ndarray:
+    """Treat loud stretches shorter than ``shortest`` frames as quiet: clicks and lip smacks in a
+    pause, which gap closing would otherwise join into a stretch of "speech"."""
+    out = speech.copy()
+    for a, b in _runs(speech, True):
+        if b - a < shortest:
+            out[a:b] = False
+    return out
 
 
 def _close_gaps(speech: np.ndarray, shortest: int) -> np.ndarray:

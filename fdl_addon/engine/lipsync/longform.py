@@ -173,23 +173,32 @@ def _first_pass_at(window, pcm, least, ends, entries, usual, silence):
 
 def _corrected(window: list[Token], pcm: bytes, seg, start: float, act: Activity, rate: float, ends: str):
     """A word pass whose end passes the check, after a first one that failed it, or None. Too
-    many words: one fewer. Too few: at least as many more as the speech left over suggests,
-    up to ``RETRIES`` times."""
+    many words: one fewer. Too few: at least as many more as the speech left over suggests, up to
+    ``RETRIES`` times; once a retry has taken too many (its last word squeezed into the closing
+    pause), the grammar may end anywhere between the counts known too few and too many."""
     count, verdict = count_words(seg), _verdict(seg, window, start, act, ends)
     if verdict < 0:
         retry = _first_pass(window[:count - 1], pcm, None, start, act, ends) if count > 1 else None
         return retry if retry is not None and _verdict(retry[1], window, start, act, ends) == 0 else None
+    fewest, most = count + 1, len(window)        # the counts still possible
     for _ in range(RETRIES):
-        if count >= len(window):
+        if fewest > most:
             return None
-        more = _expected(window, count, _left_over(seg, start, act) * rate)
-        retry = _first_pass(window, pcm, min(count + max(1, int(0.7 * more)), len(window)), start, act, ends)
+        least = fewest
+        if most == len(window):                  # no retry has taken too many yet
+            least = min(count + max(1, int(0.7 * _expected(window, count, _left_over(seg, start, act) * rate))),
+                        most)
+        retry = _first_pass(window[:most], pcm, least, start, act, ends)
         if retry is None:
             return None
         seg = retry[1]
         count, verdict = count_words(seg), _verdict(seg, window, start, act, ends)
-        if verdict <= 0:
-            return retry if verdict == 0 else None
+        if verdict == 0:
+            return retry
+        if verdict < 0:
+            most = count - 1
+        else:
+            fewest = count + 1
     return None
 
 
