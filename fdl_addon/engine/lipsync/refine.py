@@ -13,8 +13,12 @@ pause never gets back down to the floor:
   ``HOLD`` -- less than half-way in a noisy recording (``NOISY_EDGE_SHARE``; see below), where the
   weak end of a word is closer to the noise than to its peak, and more than half-way for the last
   word of a clean recording (``LAST_EDGE_SHARE``), whose end trails off in a long weak decay
-  (final lengthening, a breath); an onset mirrors it. A word ending in a stop ends after the
-  burst that may follow its silent closure (``BURST``).
+  (final lengthening, a breath); an onset mirrors it. In steady noise the threshold is lower
+  still: a few times the spread of the recording's quietest levels above the floor (``MIN_RISE``,
+  ``FLOOR_SPREAD``). White noise keeps those within about 1 dB, so a fading fricative, a nasal's
+  tail or a weak burst a few dB up is still sound, whereas babble's floor spreads over 5-15 dB
+  and leaves the share to decide. A word ending in a stop ends after the burst that may follow
+  its silent closure (``BURST``), one twice ``RISE_DB`` up (in noise, the same few dB).
 - between two words the stretch from offset to onset is a pause only where it gets down to the
   recording's floor and lasts ``SHORT_GAP`` where PocketSphinx put a pause, else ``MIN_GAP`` --
   ``CLOSURE_GAP`` next to a stop, whose closure is as silent as a pause (TIMIT closures: median
@@ -47,6 +51,8 @@ WINDOW = 0.006               # RMS window
 RISE_DB = 6.0                # quiet = at least this far below ...
 EDGE_SHARE = 0.5             # ... and this share of the way (in dB) from the pause's floor to the phone's peak
 NOISY_EDGE_SHARE = 0.4       # ... in a noisy recording, where a word's weak end sinks into the noise
+MIN_RISE = 2.0               # ... but in a noisy recording a rise this large and ...
+FLOOR_SPREAD = 2.5           # ... this many times the floor's own spread is enough where that is smaller
 LAST_EDGE_SHARE = 0.6        # ... for the end of the last word of a clean recording, which trails off
 SILENT_SHARE = 0.15         # a word whose median level is this close (share of the way up) to the floor ...
 VOICED = 0.5                # ... and whose median periodicity is below this lies over a silence
@@ -164,11 +170,11 @@ def _offset(level: np.ndarray, peak: int, hi: int, threshold: float) -> int | No
     return peak + runs[0][0] if runs else None
 
 
-def _released(level: np.ndarray, off: int, hi: int, floor: float) -> int:
+def _released(level: np.ndarray, off: int, hi: int, floor: float, rise: float) -> int:
     """Where a word that ends in a stop really ends: after the burst that may follow its silent
-    closure within BURST seconds of ``off`` (the last point above ``floor`` + 2 RISE_DB there)."""
+    closure within BURST seconds of ``off`` (the last point at least ``rise`` above ``floor`` there)."""
     end = min(off + int(BURST / HOP), hi)
-    loud = np.flatnonzero(level[off:end] >= floor + 2 * RISE_DB)
+    loud = np.flatnonzero(level[off:end] >= floor + rise)
     return off + int(loud[-1]) + 1 if len(loud) else off
 
 
@@ -189,6 +195,11 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     n = len(level)
     quiet_floor = percentile(level, 5)
     noisy = percentile(level, 98) - quiet_floor < NOISY_RANGE
+    # how far above a noisy floor a sound stands out: in steady noise (white noise spreads the quietest
+    # levels over about 1 dB) a weak ending is still clear a few dB up; in fluctuating noise (babble)
+    # this exceeds the share of the way to the peak, which then decides
+    margin = max(MIN_RISE, FLOOR_SPREAD * (percentile(level, 10) - percentile(level, 1)))
+    burst_rise = min(2 * RISE_DB, margin) if noisy else 2 * RISE_DB
     duration = phones[-1].end
 
     def index(t: float) -> int:
@@ -210,7 +221,8 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         return peak_in(word[0].start, min(word[-1].end, max(word[0].end, word[0].start + REACH)))
 
     def threshold(peak: int, floor: float, share: float = NOISY_EDGE_SHARE if noisy else EDGE_SHARE) -> float:
-        return floor + max(RISE_DB, share * (level[peak] - floor))
+        rise = max(RISE_DB, share * (level[peak] - floor))
+        return floor + (min(rise, margin) if noisy else rise)
 
     def _off_the_silence(wa: list[Phone], wb: list[Phone]) -> tuple[list[Phone], list[Phone]] | None:
         """A word PocketSphinx put on the quiet after the previous word's sound (a reduced "an"
@@ -252,7 +264,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         if off is None or on is None or floor > quiet_floor + RISE_DB:
             return None
         if a.phoneme in STOPS:
-            off = min(_released(level, off, on, floor), on)
+            off = min(_released(level, off, on, floor, burst_rise), on)
         if b.start - a.end >= SHORT_GAP:
             shortest = SHORT_GAP
         elif floor > quiet_floor + RISE_DB / 2:         # not silent enough to overrule PocketSphinx
@@ -292,7 +304,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         floor = percentile(level[peak:], FLOOR_PERCENTILE)
         at = _offset(level, peak, n, threshold(peak, floor, NOISY_EDGE_SHARE if noisy else LAST_EDGE_SHARE))
         if at is not None and last.phoneme in STOPS:
-            at = _released(level, at, n, floor)
+            at = _released(level, at, n, floor, burst_rise)
         if at is not None:
             words[-1] = _with_edges(words[-1], end=min(time(at), duration))
     out: list[Phone] = []
