@@ -15,9 +15,11 @@ pause never gets back down to the floor:
   word of a clean recording (``LAST_EDGE_SHARE``), whose end trails off in a long weak decay
   (final lengthening, a breath); an onset mirrors it. In steady noise the threshold is lower
   still: a few times the spread of the recording's quietest levels above the floor (``MIN_RISE``,
-  ``FLOOR_SPREAD``). White noise keeps those within about 1 dB, so a fading fricative, a nasal's
-  tail or a weak burst a few dB up is still sound, whereas babble's floor spreads over 5-15 dB
-  and leaves the share to decide. A word ending in a stop ends after the burst that may follow
+  ``FLOOR_SPREAD``), and a little above the median level of the stretch searched (``PAUSE_RISE``),
+  where a pause holds sound of its own (a breath that pink noise does not mask). White noise
+  keeps the quietest levels within about 1 dB, so a fading fricative, a nasal's tail or a weak
+  burst a few dB up is still sound, whereas babble's floor spreads over 5-15 dB and leaves the
+  share to decide. A word ending in a stop ends after the burst that may follow
   its silent closure (``BURST``), one twice ``RISE_DB`` up (in noise, the same few dB).
 - between two words the stretch from offset to onset is a pause only where it gets down to the
   recording's floor and lasts ``SHORT_GAP`` where PocketSphinx put a pause, else ``MIN_GAP`` --
@@ -51,8 +53,9 @@ WINDOW = 0.006               # RMS window
 RISE_DB = 6.0                # quiet = at least this far below ...
 EDGE_SHARE = 0.5             # ... and this share of the way (in dB) from the pause's floor to the phone's peak
 NOISY_EDGE_SHARE = 0.4       # ... in a noisy recording, where a word's weak end sinks into the noise
-MIN_RISE = 2.0               # ... but in a noisy recording a rise this large and ...
-FLOOR_SPREAD = 2.5           # ... this many times the floor's own spread is enough where that is smaller
+MIN_RISE = 2.0               # ... but in a noisy recording a rise this large, this many times ...
+FLOOR_SPREAD = 2.5           # ... the floor's own spread, and this far above the median of the stretch ...
+PAUSE_RISE = 2.0             # ... searched (a breath in the pause) is enough where that is smaller
 LAST_EDGE_SHARE = 0.6        # ... for the end of the last word of a clean recording, which trails off
 SILENT_SHARE = 0.15         # a word whose median level is this close (share of the way up) to the floor ...
 VOICED = 0.5                # ... and whose median periodicity is below this lies over a silence
@@ -197,7 +200,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     noisy = percentile(level, 98) - quiet_floor < NOISY_RANGE
     # how far above a noisy floor a sound stands out: in steady noise (white noise spreads the quietest
     # levels over about 1 dB) a weak ending is still clear a few dB up; in fluctuating noise (babble)
-    # this exceeds the share of the way to the peak, which then decides
+    # this exceeds the share of the way to the peak, which then decides (see threshold)
     margin = max(MIN_RISE, FLOOR_SPREAD * (percentile(level, 10) - percentile(level, 1)))
     burst_rise = min(2 * RISE_DB, margin) if noisy else 2 * RISE_DB
     duration = phones[-1].end
@@ -220,9 +223,14 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     def first_peak(word: list[Phone]) -> int:
         return peak_in(word[0].start, min(word[-1].end, max(word[0].end, word[0].start + REACH)))
 
-    def threshold(peak: int, floor: float, share: float = NOISY_EDGE_SHARE if noisy else EDGE_SHARE) -> float:
+    def threshold(peak: int, floor: float, stretch: np.ndarray,
+                  share: float = NOISY_EDGE_SHARE if noisy else EDGE_SHARE) -> float:
+        """The level below which the sound has stopped, for an edge of the word peaking at ``peak``
+        sought in ``stretch`` (levels), whose floor is ``floor``."""
         rise = max(RISE_DB, share * (level[peak] - floor))
-        return floor + (min(rise, margin) if noisy else rise)
+        if noisy:
+            rise = min(rise, max(margin, percentile(stretch, 50) - floor + PAUSE_RISE))
+        return floor + rise
 
     def _off_the_silence(wa: list[Phone], wb: list[Phone]) -> tuple[list[Phone], list[Phone]] | None:
         """A word PocketSphinx put on the quiet after the previous word's sound (a reduced "an"
@@ -236,7 +244,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         floor = percentile(level[pa:b], FLOOR_PERCENTILE)
         if np.median(level[a:b]) >= floor + SILENT_SHARE * (level[pa] - floor):
             return None
-        limit = threshold(pa, floor)
+        limit = threshold(pa, floor, level[pa:b])
         off = _offset(level, pa, b, limit)
         if off is None or off > a + MIN_PHONE / HOP:
             return None            # the word starts before the sound stops
@@ -258,9 +266,10 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         pa, pb = last_peak(wa), first_peak(wb)
         if not pa < pb:
             return None
-        floor = percentile(level[pa:pb + 1], FLOOR_PERCENTILE)
-        off = _offset(level, pa, pb, threshold(pa, floor))
-        on = _onset(level, pa, pb, threshold(pb, floor))
+        stretch = level[pa:pb + 1]
+        floor = percentile(stretch, FLOOR_PERCENTILE)
+        off = _offset(level, pa, pb, threshold(pa, floor, stretch))
+        on = _onset(level, pa, pb, threshold(pb, floor, stretch))
         if off is None or on is None or floor > quiet_floor + RISE_DB:
             return None
         if a.phoneme in STOPS:
@@ -284,8 +293,9 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     # before the first word and after the last, the pause reaches the recording's ends
     peak = first_peak(words[0])
     if 0 < peak < n:
-        floor = percentile(level[:max(peak, 1)], FLOOR_PERCENTILE)
-        at = _onset(level, 0, peak, threshold(peak, floor))
+        stretch = level[:max(peak, 1)]
+        floor = percentile(stretch, FLOOR_PERCENTILE)
+        at = _onset(level, 0, peak, threshold(peak, floor, stretch))
         if at is not None and at > 0:
             words[0] = _with_edges(words[0], start=time(at))
     for k in range(len(words) - 1):
@@ -301,8 +311,9 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     last = words[-1][-1]
     peak = last_peak(words[-1])
     if peak < n - 1:
-        floor = percentile(level[peak:], FLOOR_PERCENTILE)
-        at = _offset(level, peak, n, threshold(peak, floor, NOISY_EDGE_SHARE if noisy else LAST_EDGE_SHARE))
+        stretch = level[peak:]
+        floor = percentile(stretch, FLOOR_PERCENTILE)
+        at = _offset(level, peak, n, threshold(peak, floor, stretch, NOISY_EDGE_SHARE if noisy else LAST_EDGE_SHARE))
         if at is not None and last.phoneme in STOPS:
             at = _released(level, at, n, floor, burst_rise)
         if at is not None:
