@@ -198,11 +198,13 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     n = len(level)
     quiet_floor = percentile(level, 5)
     noisy = percentile(level, 98) - quiet_floor < NOISY_RANGE
-    # how far above a noisy floor a sound stands out: in steady noise (white noise spreads the quietest
-    # levels over about 1 dB) a weak ending is still clear a few dB up; in fluctuating noise (babble)
-    # this exceeds the share of the way to the peak, which then decides (see threshold)
-    margin = max(MIN_RISE, FLOOR_SPREAD * (percentile(level, 10) - percentile(level, 1)))
-    burst_rise = min(2 * RISE_DB, margin) if noisy else 2 * RISE_DB
+    margin, burst_rise = 0.0, 2 * RISE_DB
+    if noisy:
+        # how far above the floor a sound stands out: in steady noise (white noise spreads the quietest
+        # levels over about 1 dB) a weak ending is still clear a few dB up; in fluctuating noise (babble)
+        # this exceeds the share of the way to the peak, which then decides (see threshold)
+        margin = max(MIN_RISE, FLOOR_SPREAD * (percentile(level, 10) - percentile(level, 1)))
+        burst_rise = min(burst_rise, margin)
     duration = phones[-1].end
 
     def index(t: float) -> int:
