@@ -1,7 +1,7 @@
 """Pause edges in steady noise: a weak word ending a few dB above a white-noise floor stays on its
 word, a breath running on from the word does not, and on real speakers (held out from the
 development of the pause edges) mixed with white noise at 20 dB SNR the mouth closes when their
-words end."""
+words end. A quiet stretch with a phone's worth of sound inside is no pause."""
 
 import warnings
 
@@ -64,6 +64,24 @@ def test_a_breath_running_on_from_the_word_is_not_part_of_it():
     phones[-2:] = [Phone(0.58, 0.7, "S", "peace", 0), Phone(0.7, len(samples) / RATE, SIL)]
     end = _word_end(refine_pause_edges(phones, samples, RATE))
     assert 0.58 <= end <= 0.64
+
+
+def test_a_weak_sound_between_two_quiet_stretches_keeps_its_word():
+    """"garage door", its ZH said as an affricate: the vowel, the closure, the frication of the
+    release, the closure of D. The quiet stretches around the frication are together long enough
+    for a pause, but the frication is the word's."""
+    rng = np.random.default_rng(5)
+
+    def quiet(seconds):
+        return 10 ** (-70 / 20) * rng.standard_normal(int(seconds * RATE))
+
+    samples = np.concatenate([quiet(0.3), _buzz(0.3, -20, rng), quiet(0.06), _hiss(0.07, -35, rng), quiet(0.07),
+                              _buzz(0.3, -20, rng), quiet(0.3)]).astype(np.float32)
+    phones = [Phone(0.0, 0.3, SIL), Phone(0.3, 0.6, "AA", "garage", 0), Phone(0.6, 0.78, "ZH", "garage", 0),
+              Phone(0.78, 0.82, "D", "door", 1), Phone(0.82, 1.1, "AO", "door", 1),
+              Phone(1.1, len(samples) / RATE, SIL)]
+    end = _word_end(refine_pause_edges(phones, samples, RATE))
+    assert end >= 0.73
 
 
 def _mixed_with_white_noise(samples, labels, rng, snr_db=20.0):
