@@ -22,13 +22,14 @@ pause never gets back down to the floor:
   share to decide. A word ending in a stop ends after the burst that may follow its silent
   closure (``BURST``), one twice ``RISE_DB`` up (in noise, the same few dB).
 - between two words the stretch from offset to onset is a pause only where it gets down to the
-  recording's floor, starts after any sound in it as long as a phone (``MIN_PHONE``: the weak
-  release of an affricate after its closure belongs to the word) and lasts ``SHORT_GAP`` where
-  PocketSphinx put a pause, else ``MIN_GAP`` -- ``CLOSURE_GAP`` next to a stop, whose closure is
-  as silent as a pause (TIMIT closures: median 50 ms, 99 % under 120 ms; labelled pauses 63 ms
-  and up) -- and ``NOISY_GAP`` in a noisy recording (speech peaks less than ``NOISY_RANGE`` above
-  the floor), where weak consonants sink into the noise as closures do. Where there is none, a
-  short PocketSphinx pause (under ``KEEP_GAP``) is closed, the words meeting half-way.
+  recording's floor, starts after any sound in it as long as a phone that PocketSphinx put in
+  the word before (``MIN_PHONE``: the weak release of an affricate after its closure, after the
+  burst of a stop) and lasts ``SHORT_GAP`` where PocketSphinx put a pause, else ``MIN_GAP`` --
+  ``CLOSURE_GAP`` next to a stop, whose closure is as silent as a pause (TIMIT closures: median
+  50 ms, 99 % under 120 ms; labelled pauses 63 ms and up) -- and ``NOISY_GAP`` in a noisy
+  recording (speech peaks less than ``NOISY_RANGE`` above the floor), where weak consonants sink
+  into the noise as closures do. Where there is none, a short PocketSphinx pause (under
+  ``KEEP_GAP``) is closed, the words meeting half-way.
 - the first word starts at the last onset before it, the last word ends at the first offset after.
 - a word that PocketSphinx put on a quiet, unvoiced stretch right after the previous word's sound
   (the level's median within ``SILENT_SHARE`` of the floor, :func:`periodicity` under ``VOICED``)
@@ -276,12 +277,14 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         on = _onset(level, pa, pb, threshold(pb, floor, stretch))
         if off is None or on is None or floor > quiet_floor + RISE_DB:
             return None
-        # a sound as long as a phone between them (a weak affricate after a closure) belongs to the word
-        loud = [e for s, e in _runs(level[off:max(on, off)] >= limit) if e - s >= MIN_PHONE / HOP]
-        if loud:
-            off += loud[-1]
         if a.phoneme in STOPS:
             off = min(_released(level, off, on, floor, burst_rise), on)
+        # a sound as long as a phone between them that PocketSphinx put in the word (a weak affricate
+        # after its closure) is the word's
+        loud = [e for s, e in _runs(level[off:max(on, off)] >= limit)
+                if e - s >= MIN_PHONE / HOP and time(off + (s + e) // 2) < a.end]
+        if loud:
+            off += loud[-1]
         if b.start - a.end >= SHORT_GAP:
             shortest = SHORT_GAP
         elif floor > quiet_floor + RISE_DB / 2:         # not silent enough to overrule PocketSphinx
