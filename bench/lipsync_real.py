@@ -4,9 +4,9 @@ Reads ``../shared/real-speech/`` (TIMIT-format utterances: ``.wav``, ``.txt``, `
 and aligns every utterance with the project's in-process :class:`Aligner` and with PocketSphinx's
 own two-pass alignment (``set_align_text`` then ``set_alignment``, default settings, the same
 audio), clean and with noise mixed in at 20 dB SNR over the speech (white, babble made of six other
-speakers of the set, 50 Hz mains hum with harmonics). For each it prints, over the utterances of
-each speaker group (``dev``: regions 1-2, on which the pause edges were developed; ``held-out``:
-regions 3-4) and over all:
+speakers of the set, 50 Hz mains hum with harmonics; pink noise on request). For each it prints,
+over the utterances of each speaker group (``dev``: regions 1-2, on which the pause edges were
+developed; ``held-out``: regions 3-4) and over all:
 
 - utterances aligned, words missing (an aligned word that does not overlap its labelled span);
 - word-end error |aligned - labelled|, median and p90 (ms);
@@ -28,7 +28,7 @@ another in one process (seconds per line, both); and a 10-minute recording made 
 utterances joined by pauses (real-time factor, and PocketSphinx alone on the same utterances one by
 one, as it cannot take ten minutes at once).
 
-    .venv/bin/python bench/lipsync_real.py [--noise white,babble,hum] [--limit N] [--no-speed]
+    .venv/bin/python bench/lipsync_real.py [--noise white,babble,hum,pink] [--limit N] [--no-speed]
         [--no-audio-only] [--set DIR]
 
 Goals: word-end median <= 12 ms, p90 <= 40 ms, signed median before pauses within +-20 ms, rest
@@ -291,6 +291,9 @@ def noisy(utt: Utterance, kind: str, others: list[Utterance], rng: np.random.Gen
     n = len(x)
     if kind == "white":
         noise = rng.normal(0, 1, n)
+    elif kind == "pink":                       # power falling 3 dB an octave, as in many rooms
+        spectrum = np.fft.rfft(rng.normal(0, 1, n))
+        noise = np.fft.irfft(spectrum / np.sqrt(np.maximum(np.arange(len(spectrum)), 1)), n)
     elif kind == "hum":
         t = np.arange(n) / RATE
         noise = sum(a * np.sin(2 * np.pi * 50 * k * t + rng.uniform(0, 2 * np.pi))
@@ -447,7 +450,8 @@ def run_speed(utts: list[Utterance], folder: Path, aligner: Aligner, dec) -> Non
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--set", type=Path, default=REPO.parent / "shared" / "real-speech")
-    parser.add_argument("--noise", default="white,babble,hum", help="noise kinds at 20 dB SNR ('' for none)")
+    parser.add_argument("--noise", default="white,babble,hum",
+                        help="noise kinds at 20 dB SNR: white, babble, hum, pink ('' for none)")
     parser.add_argument("--limit", type=int, help="only the first N utterances")
     parser.add_argument("--no-speed", action="store_true")
     parser.add_argument("--no-audio-only", action="store_true")

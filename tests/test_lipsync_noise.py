@@ -1,7 +1,8 @@
 """Pause edges in steady noise: a weak word ending a few dB above a white-noise floor stays on its
 word, a breath running on from the word does not, and on real speakers (held out from the
 development of the pause edges) mixed with white noise at 20 dB SNR the mouth closes when their
-words end. A quiet stretch with a phone's worth of sound inside is no pause."""
+words end; a weak burst after a final closure ends its word. A quiet stretch with a phone's worth
+of sound inside is no pause."""
 
 import warnings
 
@@ -82,6 +83,23 @@ def test_a_weak_sound_between_two_quiet_stretches_keeps_its_word():
               Phone(1.1, len(samples) / RATE, SIL)]
     end = _word_end(refine_pause_edges(phones, samples, RATE))
     assert end >= 0.73
+
+
+def _that(after_closure, rng):
+    """"that" over white noise at NOISE_DB: a 0.3 s vowel at -20 dBFS, 60 ms of silent closure of
+    its T, then ``after_closure`` (samples), then 0.5 s of noise; PocketSphinx's phones."""
+    speech = np.concatenate([np.zeros(int(0.3 * RATE)), _buzz(0.3, -20, rng), np.zeros(int(0.06 * RATE)),
+                             after_closure, np.zeros(int(0.5 * RATE))])
+    samples = speech + 10 ** (NOISE_DB / 20) * rng.standard_normal(len(speech))
+    phones = [Phone(0.0, 0.29, SIL), Phone(0.29, 0.34, "DH", "that", 0), Phone(0.34, 0.58, "AE", "that", 0),
+              Phone(0.58, 0.8, "T", "that", 0), Phone(0.8, len(samples) / RATE, SIL)]
+    return samples.astype(np.float32), phones
+
+
+def test_a_weak_burst_after_a_final_closure_ends_the_word():
+    rng = np.random.default_rng(9)
+    samples, phones = _that(_hiss(0.025, NOISE_DB + 3, rng), rng)      # a few dB over the noise
+    assert abs(_word_end(refine_pause_edges(phones, samples, RATE)) - 0.685) <= 0.01
 
 
 def _mixed_with_white_noise(samples, labels, rng, snr_db=20.0):

@@ -20,7 +20,8 @@ pause never gets back down to the floor:
   keeps the quietest levels within about 1 dB, so a fading fricative, a nasal's tail or a weak
   burst a few dB up is still sound, whereas babble's floor spreads over 5-15 dB and leaves the
   share to decide. A word ending in a stop ends after the burst that may follow its silent
-  closure (``BURST``), one twice ``RISE_DB`` up (in noise, the same few dB).
+  closure (``BURST``), one twice ``RISE_DB`` up (in noise, a few dB over the floor of the whole
+  band's or the tilted level, each by its own steadiness: pink noise swells in the whole band).
 - between two words the stretch from offset to onset is a pause only where it gets down to the
   recording's floor, starts after any sound in it as long as a phone that PocketSphinx put in
   the word before (``MIN_PHONE``: the weak release of an affricate after its closure, after the
@@ -39,7 +40,9 @@ pause never gets back down to the floor:
 
 A word whose edge moves past its edge phone is stretched or squeezed as a whole. Developed on
 speakers of TIMIT dialect regions 1-2 and checked on regions 3-4 and on espeak-ng voices
-(``bench/lipsync_real.py``, ``bench/lipsync.py``).
+(``bench/lipsync_real.py``, ``bench/lipsync.py``); the settings for steady noise were chosen on
+all eight speakers in white, babble, hum and pink noise at 20 dB SNR, and checked in white noise
+at 10-30 dB and on espeak-ng voices in white noise.
 """
 
 from __future__ import annotations
@@ -136,17 +139,25 @@ def _smoothed(env: np.ndarray, points: int = SMOOTH) -> np.ndarray:
     return 10.0 * np.log10(np.maximum(np.convolve(power, kernel, mode="same"), 1e-12))
 
 
-def evidence(samples: np.ndarray, rate: int) -> np.ndarray:
+def evidence(samples: np.ndarray, rate: int) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
     """How far the sound rises above its noise floor (dB) every HOP seconds: the larger of the
     whole band's rise and that of the pre-emphasised (high-tilted) signal, each over its own floor
-    (5th percentile). Frication that room or white noise hides in the whole band still stands
-    out in the tilted one, and mains hum is all but gone from it."""
+    (5th percentile); and the two rises. Frication that room or white noise hides in the whole
+    band still stands out in the tilted one, and mains hum is all but gone from it."""
     full = _smoothed(envelope(samples, rate))
     tilted = np.empty_like(samples)
     tilted[0] = 0.0
     np.subtract(samples[1:], PRE_EMPHASIS * samples[:-1], out=tilted[1:])
     tilted = _smoothed(envelope(tilted, rate))
-    return np.maximum(full - percentile(full, 5), tilted - percentile(tilted, 5))
+    full -= percentile(full, 5)
+    tilted -= percentile(tilted, 5)
+    return np.maximum(full, tilted), (full, tilted)
+
+
+def steady_rise(level: np.ndarray) -> float:
+    """How far above its floor a sound stands out in steady noise: ``FLOOR_SPREAD`` times the spread
+    of the quietest levels (their 10th - 1st percentile), at least ``MIN_RISE``."""
+    return max(MIN_RISE, FLOOR_SPREAD * (percentile(level, 10) - percentile(level, 1)))
 
 
 def periodicity(samples: np.ndarray, rate: int, t0: float, t1: float) -> float:
@@ -196,17 +207,21 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     words = _words(phones)
     if not words:
         return list(phones)
-    level = evidence(samples, rate)
+    level, bands = evidence(samples, rate)
     n = len(level)
     quiet_floor = percentile(level, 5)
     noisy = percentile(level, 98) - quiet_floor < NOISY_RANGE
-    margin, burst_rise = 0.0, 2 * RISE_DB
+    # a stop's burst stands 2 RISE_DB over the floor of a clean recording ...
+    margin, burst, burst_rise = 0.0, level, 2 * RISE_DB
     if noisy:
         # how far above the floor a sound stands out: in steady noise (white noise spreads the quietest
         # levels over about 1 dB) a weak ending is still clear a few dB up; in fluctuating noise (babble)
         # this exceeds the share of the way to the peak, which then decides (see threshold)
-        margin = max(MIN_RISE, FLOOR_SPREAD * (percentile(level, 10) - percentile(level, 1)))
-        burst_rise = min(burst_rise, margin)
+        margin = steady_rise(level)
+        # ... and in noise a few dB over the floor of either level, by that level's own steadiness:
+        # pink noise swells in the whole band (slow low-frequency waves) but not in the tilted one
+        burst = np.maximum(*(rise - min(burst_rise, steady_rise(rise)) for rise in bands))
+        burst_rise = 0.0
     duration = phones[-1].end
 
     def index(t: float) -> int:
@@ -278,7 +293,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         if off is None or on is None or floor > quiet_floor + RISE_DB:
             return None
         if a.phoneme in STOPS:
-            off = min(_released(level, off, on, floor, burst_rise), on)
+            off = min(_released(burst, off, on, floor, burst_rise), on)
         # a sound as long as a phone between them that PocketSphinx put in the word (a weak affricate
         # after its closure) is the word's
         loud = [e for s, e in _runs(level[off:max(on, off)] >= limit)
@@ -326,7 +341,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         floor = percentile(stretch, FLOOR_PERCENTILE)
         at = _offset(level, peak, n, threshold(peak, floor, stretch, NOISY_EDGE_SHARE if noisy else LAST_EDGE_SHARE))
         if at is not None and last.phoneme in STOPS:
-            at = _released(level, at, n, floor, burst_rise)
+            at = _released(burst, at, n, floor, burst_rise)
         if at is not None:
             words[-1] = _with_edges(words[-1], end=min(time(at), duration))
     out: list[Phone] = []
