@@ -13,10 +13,19 @@ pause never gets back down to the floor:
   ``HOLD`` -- less than half-way in a noisy recording (``NOISY_EDGE_SHARE``; see below), where the
   weak end of a word is closer to the noise than to its peak, and more than half-way for the last
   word of a clean recording (``LAST_EDGE_SHARE``), whose end trails off in a long weak decay
-  (final lengthening, a breath); an onset mirrors it. A word ending in a stop ends after the
-  burst that may follow its silent closure (``BURST``).
+  (final lengthening, a breath); an onset mirrors it. In steady noise the threshold is lower
+  still: a few times the spread of the recording's quietest levels above the floor (``MIN_RISE``,
+  ``FLOOR_SPREAD``), and a little above the median level of the stretch searched (``PAUSE_RISE``),
+  where a pause holds sound of its own (a breath that pink noise does not mask). White noise
+  keeps the quietest levels within about 1 dB, so a fading fricative, a nasal's tail or a weak
+  burst a few dB up is still sound, whereas babble's floor spreads over 5-15 dB and leaves the
+  share to decide. A word ending in a stop ends after the burst that may follow its silent
+  closure (``BURST``), one twice ``RISE_DB`` up (in noise, a few dB over the floor of the whole
+  band's or the tilted level, each by its own steadiness: pink noise swells in the whole band).
 - between two words the stretch from offset to onset is a pause only where it gets down to the
-  recording's floor and lasts ``SHORT_GAP`` where PocketSphinx put a pause, else ``MIN_GAP`` --
+  recording's floor, starts after any sound in it as long as a phone that PocketSphinx put in
+  the word before (``MIN_PHONE``: the weak release of an affricate after its closure, after the
+  burst of a stop) and lasts ``SHORT_GAP`` where PocketSphinx put a pause, else ``MIN_GAP`` --
   ``CLOSURE_GAP`` next to a stop, whose closure is as silent as a pause (TIMIT closures: median
   50 ms, 99 % under 120 ms; labelled pauses 63 ms and up) -- and ``NOISY_GAP`` in a noisy
   recording (speech peaks less than ``NOISY_RANGE`` above the floor), where weak consonants sink
@@ -31,7 +40,9 @@ pause never gets back down to the floor:
 
 A word whose edge moves past its edge phone is stretched or squeezed as a whole. Developed on
 speakers of TIMIT dialect regions 1-2 and checked on regions 3-4 and on espeak-ng voices
-(``bench/lipsync_real.py``, ``bench/lipsync.py``).
+(``bench/lipsync_real.py``, ``bench/lipsync.py``); the settings for steady noise were chosen on
+all eight speakers in white, babble, hum and pink noise at 20 dB SNR, and checked in white noise
+at 10-30 dB and on espeak-ng voices in white noise.
 """
 
 from __future__ import annotations
@@ -47,6 +58,9 @@ WINDOW = 0.006               # RMS window
 RISE_DB = 6.0                # quiet = at least this far below ...
 EDGE_SHARE = 0.5             # ... and this share of the way (in dB) from the pause's floor to the phone's peak
 NOISY_EDGE_SHARE = 0.4       # ... in a noisy recording, where a word's weak end sinks into the noise
+MIN_RISE = 2.0               # ... but in a noisy recording a rise this large, this many times ...
+FLOOR_SPREAD = 2.5           # ... the floor's own spread, and this far above the median of the stretch ...
+PAUSE_RISE = 2.0             # ... searched (a breath in the pause) is enough where that is smaller
 LAST_EDGE_SHARE = 0.6        # ... for the end of the last word of a clean recording, which trails off
 SILENT_SHARE = 0.15         # a word whose median level is this close (share of the way up) to the floor ...
 VOICED = 0.5                # ... and whose median periodicity is below this lies over a silence
@@ -125,17 +139,25 @@ def _smoothed(env: np.ndarray, points: int = SMOOTH) -> np.ndarray:
     return 10.0 * np.log10(np.maximum(np.convolve(power, kernel, mode="same"), 1e-12))
 
 
-def evidence(samples: np.ndarray, rate: int) -> np.ndarray:
+def evidence(samples: np.ndarray, rate: int) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
     """How far the sound rises above its noise floor (dB) every HOP seconds: the larger of the
     whole band's rise and that of the pre-emphasised (high-tilted) signal, each over its own floor
-    (5th percentile). Frication that room or white noise hides in the whole band still stands
-    out in the tilted one, and mains hum is all but gone from it."""
+    (5th percentile); and the two rises. Frication that room or white noise hides in the whole
+    band still stands out in the tilted one, and mains hum is all but gone from it."""
     full = _smoothed(envelope(samples, rate))
     tilted = np.empty_like(samples)
     tilted[0] = 0.0
     np.subtract(samples[1:], PRE_EMPHASIS * samples[:-1], out=tilted[1:])
     tilted = _smoothed(envelope(tilted, rate))
-    return np.maximum(full - percentile(full, 5), tilted - percentile(tilted, 5))
+    full -= percentile(full, 5)
+    tilted -= percentile(tilted, 5)
+    return np.maximum(full, tilted), (full, tilted)
+
+
+def steady_rise(level: np.ndarray) -> float:
+    """How far above its floor a sound stands out in steady noise: ``FLOOR_SPREAD`` times the spread
+    of the quietest levels (their 10th - 1st percentile), at least ``MIN_RISE``."""
+    return max(MIN_RISE, FLOOR_SPREAD * (percentile(level, 10) - percentile(level, 1)))
 
 
 def periodicity(samples: np.ndarray, rate: int, t0: float, t1: float) -> float:
@@ -164,11 +186,11 @@ def _offset(level: np.ndarray, peak: int, hi: int, threshold: float) -> int | No
     return peak + runs[0][0] if runs else None
 
 
-def _released(level: np.ndarray, off: int, hi: int, floor: float) -> int:
+def _released(level: np.ndarray, off: int, hi: int, floor: float, rise: float) -> int:
     """Where a word that ends in a stop really ends: after the burst that may follow its silent
-    closure within BURST seconds of ``off`` (the last point above ``floor`` + 2 RISE_DB there)."""
+    closure within BURST seconds of ``off`` (the last point at least ``rise`` above ``floor`` there)."""
     end = min(off + int(BURST / HOP), hi)
-    loud = np.flatnonzero(level[off:end] >= floor + 2 * RISE_DB)
+    loud = np.flatnonzero(level[off:end] >= floor + rise)
     return off + int(loud[-1]) + 1 if len(loud) else off
 
 
@@ -185,10 +207,21 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     words = _words(phones)
     if not words:
         return list(phones)
-    level = evidence(samples, rate)
+    level, bands = evidence(samples, rate)
     n = len(level)
     quiet_floor = percentile(level, 5)
     noisy = percentile(level, 98) - quiet_floor < NOISY_RANGE
+    # a stop's burst stands 2 RISE_DB over the floor of a clean recording ...
+    margin, burst, burst_rise = 0.0, level, 2 * RISE_DB
+    if noisy:
+        # how far above the floor a sound stands out: in steady noise (white noise spreads the quietest
+        # levels over about 1 dB) a weak ending is still clear a few dB up; in fluctuating noise (babble)
+        # this exceeds the share of the way to the peak, which then decides (see threshold)
+        margin = steady_rise(level)
+        # ... and in noise a few dB over the floor of either level, by that level's own steadiness:
+        # pink noise swells in the whole band (slow low-frequency waves) but not in the tilted one
+        burst = np.maximum(*(rise - min(burst_rise, steady_rise(rise)) for rise in bands))
+        burst_rise = 0.0
     duration = phones[-1].end
 
     def index(t: float) -> int:
@@ -209,8 +242,14 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     def first_peak(word: list[Phone]) -> int:
         return peak_in(word[0].start, min(word[-1].end, max(word[0].end, word[0].start + REACH)))
 
-    def threshold(peak: int, floor: float, share: float = NOISY_EDGE_SHARE if noisy else EDGE_SHARE) -> float:
-        return floor + max(RISE_DB, share * (level[peak] - floor))
+    def threshold(peak: int, floor: float, stretch: np.ndarray,
+                  share: float = NOISY_EDGE_SHARE if noisy else EDGE_SHARE) -> float:
+        """The level below which the sound has stopped, for an edge of the word peaking at ``peak``
+        sought in ``stretch`` (levels), whose floor is ``floor``."""
+        rise = max(RISE_DB, share * (level[peak] - floor))
+        if noisy:
+            rise = min(rise, max(margin, percentile(stretch, 50) - floor + PAUSE_RISE))
+        return floor + rise
 
     def _off_the_silence(wa: list[Phone], wb: list[Phone]) -> tuple[list[Phone], list[Phone]] | None:
         """A word PocketSphinx put on the quiet after the previous word's sound (a reduced "an"
@@ -224,7 +263,7 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         floor = percentile(level[pa:b], FLOOR_PERCENTILE)
         if percentile(level[a:b], 50) >= floor + SILENT_SHARE * (level[pa] - floor):
             return None
-        limit = threshold(pa, floor)
+        limit = threshold(pa, floor, level[pa:b])
         off = _offset(level, pa, b, limit)
         if off is None or off > a + MIN_PHONE / HOP:
             return None            # the word starts before the sound stops
@@ -246,13 +285,21 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         pa, pb = last_peak(wa), first_peak(wb)
         if not pa < pb:
             return None
-        floor = percentile(level[pa:pb + 1], FLOOR_PERCENTILE)
-        off = _offset(level, pa, pb, threshold(pa, floor))
-        on = _onset(level, pa, pb, threshold(pb, floor))
+        stretch = level[pa:pb + 1]
+        floor = percentile(stretch, FLOOR_PERCENTILE)
+        limit = threshold(pa, floor, stretch)
+        off = _offset(level, pa, pb, limit)
+        on = _onset(level, pa, pb, threshold(pb, floor, stretch))
         if off is None or on is None or floor > quiet_floor + RISE_DB:
             return None
         if a.phoneme in STOPS:
-            off = min(_released(level, off, on, floor), on)
+            off = min(_released(burst, off, on, floor, burst_rise), on)
+        # a sound as long as a phone between them that PocketSphinx put in the word (a weak affricate
+        # after its closure) is the word's
+        loud = [e for s, e in _runs(level[off:max(on, off)] >= limit)
+                if e - s >= MIN_PHONE / HOP and time(off + (s + e) // 2) < a.end]
+        if loud:
+            off += loud[-1]
         if b.start - a.end >= SHORT_GAP:
             shortest = SHORT_GAP
         elif floor > quiet_floor + RISE_DB / 2:         # not silent enough to overrule PocketSphinx
@@ -272,8 +319,9 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     # before the first word and after the last, the pause reaches the recording's ends
     peak = first_peak(words[0])
     if 0 < peak < n:
-        floor = percentile(level[:max(peak, 1)], FLOOR_PERCENTILE)
-        at = _onset(level, 0, peak, threshold(peak, floor))
+        stretch = level[:max(peak, 1)]
+        floor = percentile(stretch, FLOOR_PERCENTILE)
+        at = _onset(level, 0, peak, threshold(peak, floor, stretch))
         if at is not None and at > 0:
             words[0] = _with_edges(words[0], start=time(at))
     for k in range(len(words) - 1):
@@ -289,10 +337,11 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
     last = words[-1][-1]
     peak = last_peak(words[-1])
     if peak < n - 1:
-        floor = percentile(level[peak:], FLOOR_PERCENTILE)
-        at = _offset(level, peak, n, threshold(peak, floor, NOISY_EDGE_SHARE if noisy else LAST_EDGE_SHARE))
+        stretch = level[peak:]
+        floor = percentile(stretch, FLOOR_PERCENTILE)
+        at = _offset(level, peak, n, threshold(peak, floor, stretch, NOISY_EDGE_SHARE if noisy else LAST_EDGE_SHARE))
         if at is not None and last.phoneme in STOPS:
-            at = _released(level, at, n, floor)
+            at = _released(burst, at, n, floor, burst_rise)
         if at is not None:
             words[-1] = _with_edges(words[-1], end=min(time(at), duration))
     out: list[Phone] = []
