@@ -12,8 +12,9 @@ pause never gets back down to the floor:
   stays below half-way (in dB, ``EDGE_SHARE``) from the pause's floor to that loudest level for
   ``HOLD`` -- less than half-way in a noisy recording (``NOISY_EDGE_SHARE``; see below), where the
   weak end of a word is closer to the noise than to its peak, and more than half-way for the last
-  word of a clean recording (``LAST_EDGE_SHARE``), whose end trails off in a long weak decay
-  (final lengthening, a breath); an onset mirrors it. In steady noise the threshold is lower
+  word of a clean recording and a word before a pause of ``PHRASE_PAUSE`` or more
+  (``LAST_EDGE_SHARE``), whose end trails off in a long weak decay at a phrase's end (final
+  lengthening, a breath); an onset mirrors it. In steady noise the threshold is lower
   still: a few times the spread of the recording's quietest levels above the floor (``MIN_RISE``,
   ``FLOOR_SPREAD``), and a little above the median level of the stretch searched (``PAUSE_RISE``),
   where a pause holds sound of its own (a breath that pink noise does not mask). White noise
@@ -61,7 +62,8 @@ NOISY_EDGE_SHARE = 0.4       # ... in a noisy recording, where a word's weak end
 MIN_RISE = 2.0               # ... but in a noisy recording a rise this large, this many times ...
 FLOOR_SPREAD = 2.5           # ... the floor's own spread, and this far above the median of the stretch ...
 PAUSE_RISE = 2.0             # ... searched (a breath in the pause) is enough where that is smaller
-LAST_EDGE_SHARE = 0.6        # ... for the end of the last word of a clean recording, which trails off
+LAST_EDGE_SHARE = 0.6        # ... for the end of the last word of a clean recording, which trails off,
+PHRASE_PAUSE = 0.3           # ... and of a word before a pause this long (a phrase's end) alike
 SILENT_SHARE = 0.15         # a word whose median level is this close (share of the way up) to the floor ...
 VOICED = 0.5                # ... and whose median periodicity is below this lies over a silence
 FLOOR_PERCENTILE = 10        # the pause's floor: this percentile of the level between the two peaks
@@ -292,6 +294,10 @@ def refine_pause_edges(phones: list[Phone], samples: np.ndarray, rate: int) -> l
         on = _onset(level, pa, pb, threshold(pb, floor, stretch))
         if off is None or on is None or floor > quiet_floor + RISE_DB:
             return None
+        if not noisy and (on - off) * HOP >= PHRASE_PAUSE:        # a phrase ends: its last word trails off
+            sooner = _offset(level, pa, pb, threshold(pa, floor, stretch, LAST_EDGE_SHARE))
+            if sooner is not None:
+                off = min(off, sooner)
         if a.phoneme in STOPS:
             off = min(_released(burst, off, on, floor, burst_rise), on)
         # a sound as long as a phone between them that PocketSphinx put in the word (a weak affricate
