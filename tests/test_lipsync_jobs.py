@@ -1,6 +1,6 @@
 """A long recording's phone passes run as jobs in a second process: on time against hand labels,
 the same alignment wherever the jobs ran (worker, this process, no worker at all), and close to
-the phone passes run in place."""
+the phone passes run in place. In mains hum every word stays on its line."""
 
 import sys
 import time
@@ -97,3 +97,50 @@ def test_jobs_a_dying_worker_left_unanswered_run_here():
     assert all(sphinx.phones_of(r, t) is not None for r, t in
                zip(rows, [sphinx.tokens_of(normalise(w.with_suffix(".txt").read_text()))
                           for w in sorted(REAL.glob("*.wav"))[:6]], strict=True))
+
+
+def _held_out_lines():
+    """(samples, text, [(word, start, end)], [(start, end, phone)]) of the held-out speakers' lines."""
+    out = []
+    for wav in sorted(REAL.glob("dr[34]-*.wav")):
+        rows = [line.split() for line in wav.with_suffix(".phn").read_text().splitlines()]
+        words = [(w, int(a) / 16000, int(b) / 16000) for a, b, w in
+                 (line.split() for line in wav.with_suffix(".wrd").read_text().splitlines())]
+        out.append((read_audio(wav).samples, wav.with_suffix(".txt").read_text().strip(), words,
+                    [(int(a) / 16000, int(b) / 16000, p) for a, b, p in rows]))
+    return out
+
+
+def test_jobs_in_mains_hum_keep_every_word_on_its_line():
+    """80 s of lines joined by their own room tone, with 50 Hz hum and its harmonics 20 dB under
+    the speech: a line's weak last word, which the speech detector takes for silence in the hum,
+    stays on its line."""
+    rng = np.random.default_rng(2)
+    pieces, text, truth, speech, t = [], [], [], [], 0.0
+    while t < 80:
+        for samples, said, words, phones in _held_out_lines():
+            pause = np.resize(samples[:int(phones[0][1] * 16000)], int(rng.uniform(0.2, 0.8) * 16000))
+            truth += [(w, a + t, b + t) for w, a, b in words]
+            speech += [(a + t, b + t) for a, b, p in phones if p not in ("h#", "pau", "epi")]
+            pieces += [samples, pause]
+            text.append(said)
+            t += (len(samples) + len(pause)) / 16000
+            if t >= 80:
+                break
+    x = np.concatenate(pieces).astype(np.float64)
+    mask = np.zeros(len(x), bool)
+    for a, b in speech:
+        mask[int(a * 16000):int(b * 16000)] = True
+    times, phase = np.arange(len(x)) / 16000, np.random.default_rng(3)
+    hum = sum(a * np.sin(2 * np.pi * 50 * k * times + phase.uniform(0, 2 * np.pi))
+              for k, a in ((1, 1.0), (2, 0.5), (3, 0.35), (4, 0.2), (5, 0.1)))
+    hum *= np.sqrt(np.mean(x[mask] ** 2) / (np.mean(hum ** 2) * 100))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        found = Aligner().align((x + hum).astype(np.float32), " ".join(text), rate=16000).words()
+    ends, k = [], 0
+    for _, word, _, end in found:                 # the labels split a hyphenated word in its pieces
+        k += word.count("-") + 1
+        assert truth[k - 1][0] == word.lower().split("-")[-1]
+        ends.append(abs(end - truth[k - 1][2]))
+    assert k == len(truth) and max(ends) <= 0.3, max(ends)

@@ -17,9 +17,11 @@ count. Two checks then guard each boundary between blocks:
   these entries are less likely than the usual one. If the sound says so, the previous block is
   aligned again with those words fewer or more, and the block from its usual entry too; the pair
   keeps the reading whose word passes score better over both blocks' audio, provided the previous
-  block's own end check agrees. (The entry alone was not enough: on real speech a line's last word
-  was taken over by the next block, squeezed into the silence before the next line, while the
-  word before it stretched over its sound.)
+  block's own end check agrees to words fewer (words more come back on the scores alone: in noise
+  the detector takes a real word's weak end for silence, and the end check then gives it away).
+  The entry alone was not enough: on real speech a line's last word was taken over by the next
+  block, squeezed into the silence before the next line, while the word before it stretched over
+  its sound.
 
 So a wrong count costs at most a word or two near one boundary and cannot push the rest of the
 recording out of step. PocketSphinx's silence model can also swallow seconds of speech *inside*
@@ -284,12 +286,12 @@ class _Aligner:
         entry, dec, count = found
         return self._pass(block, dec, window[entry:entry + count], entry)
 
-    def _again(self, block: _Block, count: int):
+    def _again(self, block: _Block, count: int, checked: bool = True):
         """The word pass over an aligned block again with exactly ``count`` tokens: (decoder holding
-        it, those tokens), or None when the block's end check refuses that."""
+        it, those tokens), or None when no path exists or (``checked``) its end check refuses that."""
         window = self.tokens[block.pos:block.pos + count]
         found = _first_pass(window, block.pcm, None, block.a, self.act, block.ends)
-        if found is None or _verdict(found[1], window, block.a, self.act, block.ends) != 0:
+        if found is None or (checked and _verdict(found[1], window, block.a, self.act, block.ends) != 0):
             return None
         return found[0], window
 
@@ -320,7 +322,9 @@ class _Aligner:
         if not shift:
             return moved if moved is not None else self._aligned(block, window, least)
         usual = self._aligned(block, window, least)
-        again = self._again(previous, previous.used + shift)
+        # A word the previous block's end check gave away comes back on the scores alone: in noise
+        # the detector takes a real word's weak end for silence.
+        again = self._again(previous, previous.used + shift, checked=shift < 0)
         if again is None or (usual is not None and _score(again[0]) + moved.score <= previous.score + usual.score):
             return usual
         replaced = self._pass(previous, *again)
