@@ -28,7 +28,7 @@ another in one process (seconds per line, both); and a 10-minute recording made 
 utterances joined by pauses of their own room tone: real-time factor and the figures above against
 the labels, with the phone passes beside the word passes (a second process) and all passes in turn
 (the previous version), and PocketSphinx alone on the same utterances one by one (it cannot take
-ten minutes at once).
+ten minutes at once); then the figures of that recording with each noise mixed in.
 
     .venv/bin/python bench/lipsync_real.py [--noise white,babble,hum,pink] [--limit N] [--no-speed]
         [--no-audio-only] [--set DIR]
@@ -397,7 +397,7 @@ def fresh_process_seconds(commands: list[list[str]], cache: Path, times: int = 7
     return [statistics.median(seconds) for seconds in out]
 
 
-def run_speed(utts: list[Utterance], folder: Path, aligner: Aligner, dec) -> None:
+def run_speed(utts: list[Utterance], folder: Path, aligner: Aligner, dec, noises: list[str]) -> None:
     import tempfile
     import wave
 
@@ -434,7 +434,8 @@ def run_speed(utts: list[Utterance], folder: Path, aligner: Aligner, dec) -> Non
             w.writeframes(to_pcm16(long.samples))
         minutes = long.duration / 60
         print(f"  {minutes:.1f}-minute recording ({len(long.words)} words; file reading included):")
-        for label, at in (("phone passes beside the word passes", longform.LONG_RECORDING),
+        recording_limit = longform.LONG_RECORDING
+        for label, at in (("phone passes beside the word passes", recording_limit),
                           ("all passes in turn (the previous version)", float("inf"))):
             longform.LONG_RECORDING = at
             tally = Tally()
@@ -446,7 +447,16 @@ def run_speed(utts: list[Utterance], folder: Path, aligner: Aligner, dec) -> Non
             tally.add_words(long, project_words(result, long))
             tally.add_frames(long, result.phones)
             print(f"    {label}: RTF {wall / (60 * minutes):.4f} ({wall:.1f} s); {tally.line()}")
+        longform.LONG_RECORDING = recording_limit
         print(f"    PocketSphinx alone, line by line: RTF {alone / total:.4f}")
+        for kind in noises:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                result = aligner.align(noisy(long, kind, utts, np.random.default_rng(5)), long.text, rate=RATE)
+            tally = Tally()
+            tally.add_words(long, project_words(result, long))
+            tally.add_frames(long, result.phones)
+            print(f"    with {kind} noise at {SNR_DB:.0f} dB SNR: {tally.line()}")
 
 
 def joined(utts: list[Utterance], seconds: float, rng: np.random.Generator) -> Utterance:
@@ -490,7 +500,7 @@ def main() -> None:
     if not args.no_audio_only:
         run_audio_only(utts, aligner)
     if not args.no_speed:
-        run_speed(utts, args.set, aligner, dec)
+        run_speed(utts, args.set, aligner, dec, list(filter(None, args.noise.split(","))))
 
 
 if __name__ == "__main__":
