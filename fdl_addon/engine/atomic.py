@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
-import tempfile
 from pathlib import Path
 
 
@@ -47,12 +45,16 @@ def clean_leftovers(path: str | os.PathLike) -> None:
 
 
 def temp_path(path: str | os.PathLike, suffix: str = "") -> Path:
-    """A new, empty temporary file beside ``path`` that :func:`clean_leftovers` recognises."""
+    """A new, empty temporary file beside ``path`` that :func:`clean_leftovers` recognises (made
+    here rather than by ``tempfile``, whose import would add milliseconds to every short run)."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp" + suffix,
-                               dir=path.parent or ".")
-    os.close(fd)
-    return Path(tmp)
+    while True:
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.{os.urandom(6).hex()}.tmp{suffix}")
+        try:
+            os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
+            return tmp
+        except FileExistsError:
+            continue
 
 
 def _new_file_mode(path: Path) -> int:
@@ -89,6 +91,7 @@ def write_all(outputs: list[tuple[str | os.PathLike, str]], *, encoding: str = "
         if len(targets) > 1:
             for target in targets:
                 if target.exists():
+                    import shutil  # (only when outputs are replaced)
                     backups[target] = temp_path(target)
                     shutil.copy2(target, backups[target])
         for target, tmp in zip(targets, temps, strict=True):
