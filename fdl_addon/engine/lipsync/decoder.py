@@ -92,7 +92,7 @@ def start_recording() -> None:
         dec.reinit_feat()
 
 
-def entries(tokens: list[Token]) -> list[tuple[str, str]]:
+def pronunciation_entries(tokens: list[Token]) -> list[tuple[str, str]]:
     """``(name, phones)`` of every pronunciation of the tokens, each word's main one first (the
     alternatives as ``word(2)``, ...; a word the dictionary lacks gets its guessed one)."""
     out = []
@@ -104,7 +104,7 @@ def entries(tokens: list[Token]) -> list[tuple[str, str]]:
 
 def register(dec, tokens: list[Token]) -> None:
     """Give the decoder every pronunciation of the tokens it does not know yet."""
-    for name, phones in entries([t for t in tokens if dec.lookup_word(t.text) is None]):
+    for name, phones in pronunciation_entries([t for t in tokens if dec.lookup_word(t.text) is None]):
         dec.add_word(name, phones, True)
 
 
@@ -169,7 +169,7 @@ def phone_pass(dec, window: list[Token], pcm: bytes):
 def job(dec, window: list[Token], pcm: bytes):
     """The phone pass after a successful first, as a job for :func:`.phone_worker.run_job`: the
     word sequence the decoder holds, the pronunciations of ``window`` and the cepstral mean."""
-    return [s.word for s in dec.seg()], entries(window), pcm, dec.get_cmn()
+    return [s.word for s in dec.seg()], pronunciation_entries(window), pcm, dec.get_cmn()
 
 
 def phones_of(rows, window: list[Token]):

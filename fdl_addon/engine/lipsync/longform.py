@@ -361,8 +361,7 @@ class _Aligner:
             pos = block.pos
             if result is None:
                 share = window if last else window[:expected]
-                self.problems.append(f"no acoustic match for the words between {a:.1f} s and {b:.1f} s")
-                self.done.append([(ph, s, e, pos + k) for ph, s, e, k in self.spread(share, a, b)])
+                self.done.append(self._spread_out(share, pos, a, b))
                 pos += len(share)
                 start, previous = end, None
                 continue
@@ -379,6 +378,12 @@ class _Aligner:
         if pos >= len(tokens) and act.speech_between(start, duration) > 1.0:
             self.problems.append(f"speech after the last word, from {start:.1f} s")
         return *self._placed(), self.problems, pos
+
+    def _spread_out(self, window: list[Token], pos: int, a: float, b: float) -> list:
+        """The placed phones of tokens (the first at ``pos``) that found no acoustic path, spread
+        over [a, b], and the problem noted."""
+        self.problems.append(f"no acoustic match for the words between {a:.1f} s and {b:.1f} s")
+        return [(ph, s, e, pos + k) for ph, s, e, k in self.spread(window, a, b)]
 
     def _send(self, block: _Block | None) -> None:
         if block is not None and block.job is not None and block.number is None:
@@ -400,9 +405,7 @@ class _Aligner:
                 if phones is None:
                     phones = _phones_afresh(window, block.pcm, block.a, self.act)
                 if phones is None:
-                    self.problems.append(f"no acoustic match for the words between {block.a:.1f} s and "
-                                         f"{block.b:.1f} s")
-                    placed += [(ph, s, e, block.pos + k) for ph, s, e, k in self.spread(window, block.a, block.b)]
+                    placed += self._spread_out(window, block.pos, block.a, block.b)
                     continue
             for label, first, frames, k, score in phones:
                 s = block.a + first * FRAME + sphinx.FRAME_DELAY
