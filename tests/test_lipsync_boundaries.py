@@ -1,5 +1,6 @@
 """Phone boundaries inside speech moved onto the change of sound and by PocketSphinx's offsets per
-manner pair (word boundaries by their own too), a glide cut at its midway, and a sound two words
+manner pair (word boundaries by their own too), a nasal's release and closure where the vowel's
+formants start and stop, a glide cut at its midway, and a sound two words
 share given to the first, checked against hand labels of real speakers they were not fitted on;
 AH's stress from the CMU dictionary and the syllabic l; the percentile the pause edges use."""
 
@@ -49,7 +50,9 @@ def test_a_glide_between_a_vowel_and_an_approximant_is_cut_at_its_midway():
     f0 = 120.0
     peak = np.interp(t, [0.20, 0.28], [1200.0, 400.0])         # the resonance moves through the glide
     voice = sum(np.sin(2 * np.pi * f0 * k * t) * np.exp(-((f0 * k - peak) / 250.0) ** 2) for k in range(1, 40))
-    samples = voice.astype(np.float32)
+    # a quiet room's floor 50 dB down (without one the bands far from the resonance hold nothing)
+    floor = np.random.default_rng(0).normal(0, np.sqrt(np.mean(voice ** 2)) * 10 ** (-50 / 20), len(t))
+    samples = (voice + floor).astype(np.float32)
     for said in (0.215, 0.265):
         phones = [Phone(0.0, said, "AA", "aw", 0), Phone(said, 0.5, "W", "aw", 0)]
         out = bounds._midway(phones, samples, rate)
@@ -57,6 +60,33 @@ def test_a_glide_between_a_vowel_and_an_approximant_is_cut_at_its_midway():
         assert out[1].start == out[0].end and (out[0].start, out[1].end) == (0.0, 0.5)
     steady = [Phone(0.0, 0.3, "AA", "a", 0), Phone(0.3, 0.5, "S", "as", 0)]       # not a glide: untouched
     assert bounds._midway(steady, samples, rate) == steady
+
+
+def _voice(t, f0, resonances):
+    """A harmonic voice whose spectral envelope has peaks at ``resonances`` (Hz, 150 Hz wide)."""
+    return sum(np.sin(2 * np.pi * f0 * k * t) * sum(np.exp(-((f0 * k - f) / 150.0) ** 2) for f in resonances)
+               for k in range(1, 60))
+
+
+def test_a_nasal_ends_where_the_vowel_opens_and_begins_where_it_closes():
+    """A murmur (one resonance at 250 Hz, as loud as the vowel) to 0.2 s, a vowel (700 and 1200 Hz,
+    and a weaker 250 Hz) to 0.4 s, the murmur again: the boundaries given 20 ms off go to 0.2 and 0.4 s
+    (within 6 ms), whichever way they are off; a boundary between two vowels is not this step's."""
+    rate = 16000
+    t = np.arange(int(0.6 * rate)) / rate
+    murmur, vowel = _voice(t, 120.0, [250.0]), _voice(t, 120.0, [250.0, 700.0, 1200.0])
+    murmur *= np.sqrt(np.mean(vowel ** 2) / np.mean(murmur ** 2))
+    samples = np.where((t >= 0.2) & (t < 0.4), vowel, murmur).astype(np.float32)
+    for off in (-0.02, 0.02):
+        phones = [Phone(0.0, 0.2 + off, "M", "ma", 0), Phone(0.2 + off, 0.4 - off, "AA", "ma", 0),
+                  Phone(0.4 - off, 0.6, "N", "man", 1)]
+        out = bounds._opened(phones, samples, rate)
+        assert abs(out[0].end - 0.2) <= 0.006 and abs(out[1].end - 0.4) <= 0.006, out
+        assert [(p.start, p.end) for p in out[:2]] == [(0.0, out[0].end), (out[0].end, out[1].end)]
+    vowels = [Phone(0.0, 0.22, "AA", "a", 0), Phone(0.22, 0.6, "IY", "a", 0)]
+    assert bounds._opened(vowels, samples, rate) == vowels
+    silent = [Phone(0.0, 0.22, "M", "ma", 0), Phone(0.22, 0.6, "AA", "ma", 0)]
+    assert bounds._opened(silent, np.zeros_like(samples), rate) == silent      # no sound: nothing moves
 
 
 def test_pause_edges_stay_and_the_offsets_move_by_manner():
@@ -107,7 +137,7 @@ def _nasal_vowel_errors(alignment, labels) -> list[float]:
 @pytest.mark.slow
 @pytest.mark.skipif(not REAL.is_dir(), reason="needs ../shared/real-speech")
 def test_nasal_vowel_boundaries_of_held_out_speakers_come_closer_to_the_hand_labels(monkeypatch):
-    """Against the same alignment with neither step of :mod:`.boundaries`."""
+    """Against the same alignment with none of the steps of :mod:`.boundaries` that move them."""
     aligner = Aligner()
     shifted, plain = [], []
     for wav in sorted(p for p in REAL.glob("*.wav") if p.name.startswith(HELD_OUT))[::4]:
@@ -121,6 +151,7 @@ def test_nasal_vowel_boundaries_of_held_out_speakers_come_closer_to_the_hand_lab
             with monkeypatch.context() as m:
                 m.setattr(bounds, "OFFSETS", {})
                 m.setattr(bounds, "REACH", 0.0)
+                m.setattr(bounds, "EDGE_REACH", 0.0)
                 plain += _nasal_vowel_errors(aligner.align(audio, text), labels)
     assert len(shifted) >= 10 and len(plain) >= 10
     assert np.mean(shifted) < 0.85 * np.mean(plain)           # at least 15 % closer on average

@@ -1,7 +1,7 @@
 """Moving PocketSphinx's phone boundaries inside speech to where the sound changes.
 
 PocketSphinx decides phones on 10 ms frames, and its acoustic model puts some boundaries
-consistently off from where people hear them (a nasal runs into the vowel after it). Four steps
+consistently off from where people hear them (a nasal runs into the vowel after it). Five steps
 place each boundary between two speech phones more precisely:
 
 1. where the two phones differ in manner of articulation (vowel, stop, fricative, nasal,
@@ -31,12 +31,24 @@ place each boundary between two speech phones more precisely:
    closure and its own release, which PocketSphinx finds, and so are voicing partners ("enough
    voice"), which TIMIT labels as two sounds.
 
-4. where the spectrum glides from one phone to the other -- a vowel and an approximant, two
+4. where a nasal meets a vowel, the boundary moves to the steepest rise (nasal -> vowel: the
+   release) or fall (vowel -> nasal: the closure) of the level between ``EDGE_LOW_HZ`` and
+   ``EDGE_HIGH_HZ``, up to ``EDGE_REACH`` away and no further than either phone's middle. The
+   mouth is shut (or the tongue seals it) during a nasal, whose murmur is a low resonance; the
+   vowel's formants fill that band the moment the mouth opens, whereas the whole-band change of
+   step 1 is blurred by the murmur that goes on through the boundary.
+5. where the spectrum glides from one phone to the other -- a vowel and an approximant, two
    vowels: formants move, and the largest change of step 1 is no sharper there than anywhere in
-   the glide -- the boundary moves to the point, up to ``GLIDE_REACH`` away, where the spectrum is
-   as far from the middle of the phone before as from the middle of the one after (the glide's
-   midway). On TIMIT (``bench/lipsync_real.py``) it brings 1 % more of the phone boundaries within
-   20 ms of the labels, on the speakers of both dialect-region groups alike.
+   the glide -- the boundary moves to the point, up to ``GLIDE_REACH`` away and between the two
+   phones' middles, where the spectral envelope (the first ``CEPSTRA`` cepstral coefficients of the
+   band energies: formants, not harmonics) is as far from that near the middle of the phone before
+   as from that near the middle of the one after (the glide's midway; "near the middle": over the
+   third of the span between the middles next to each).
+
+On TIMIT (``bench/lipsync_real.py``) steps 4 and 5 (before: step 5 on the band energies at three
+points of each phone) bring 0.827 -> 0.837 of the phone boundaries within 20 ms of the labels
+(regions 1-2: 0.817 -> 0.831, regions 3-4: 0.836 -> 0.842), and 0.803 -> 0.816 in white noise at
+20 dB SNR.
 
 Speakers of regions 3-4 were held out to check every step (``bench/lipsync_real.py``). Boundaries
 next to a pause are left alone: :mod:`.refine` places those from the sound's level.
@@ -73,6 +85,14 @@ BATCH = 512                  # boundaries whose spectra are computed at a time (
 #: boundary is the midway point of the glide, found up to GLIDE_REACH from where steps 1-3 put it.
 GRADUAL = frozenset({("approximant", "vowel"), ("vowel", "approximant"), ("vowel", "vowel")})
 GLIDE_REACH = 0.03
+CEPSTRA = 13                 # cepstral coefficients of a glide's spectral envelope
+GLIDE_POINTS = 6             # spectra averaged for each phone's reference near its middle
+#: Manner pairs whose boundary is where the mouth opens or closes: +1 the level of
+#: EDGE_LOW_HZ-EDGE_HIGH_HZ rises there, -1 it falls.
+EDGES = {("nasal", "vowel"): 1, ("vowel", "nasal"): -1}
+EDGE_LOW_HZ, EDGE_HIGH_HZ = 500.0, 3000.0
+EDGE_REACH = 0.03
+EDGE_SPAN = 0.006            # the rise at a point compares the band's level this far before and after it
 
 #: (manner before, manner after) -> how late PocketSphinx still puts their boundary (seconds).
 OFFSETS = {("nasal", "vowel"): 0.005, ("stop", "approximant"): -0.0045, ("vowel", "approximant"): -0.003,
@@ -172,49 +192,107 @@ def _shared_to_the_first(phones: list[Phone]) -> list[Phone]:
     return out
 
 
+def _power(samples: np.ndarray, rate: int, times: np.ndarray) -> np.ndarray:
+    """Power spectra (rows: times) of a Hann WINDOW centred on each time."""
+    win = round(WINDOW * rate)
+    padded = np.concatenate([np.zeros(win), samples, np.zeros(win)]).astype(np.float64)
+    starts = np.clip(np.round(times * rate).astype(int) + win - win // 2, 0, len(padded) - win)
+    return np.abs(np.fft.rfft(padded[starts[:, None] + np.arange(win)] * np.hanning(win), axis=1)) ** 2
+
+
 def _band_levels(samples: np.ndarray, rate: int, times: np.ndarray) -> np.ndarray:
     """Log band energies (rows: times) of a WINDOW centred on each time."""
-    win = round(WINDOW * rate)
-    edges = _band_edges(rate, win)
-    padded = np.concatenate([np.zeros(win), samples, np.zeros(win)]).astype(np.float64)
-    starts = np.round(times * rate).astype(int) + win - win // 2
-    frames = padded[starts[:, None] + np.arange(win)] * np.hanning(win)
-    power = np.abs(np.fft.rfft(frames, axis=1)[:, :edges[-1] + 1]) ** 2
+    edges = _band_edges(rate, round(WINDOW * rate))
+    power = _power(samples, rate, times)[:, :edges[-1] + 1]
     return 10.0 * np.log10(np.add.reduceat(power, edges[:-1], axis=1) + 1e-10)
 
 
+def _cepstra(levels: np.ndarray) -> np.ndarray:
+    """The first CEPSTRA coefficients of the cosine transform of log band energies (last axis):
+    the spectral envelope, smoothed over the bands."""
+    n = levels.shape[-1]
+    basis = np.cos(np.pi * np.outer(np.arange(min(CEPSTRA, n)), np.arange(n) + 0.5) / n)
+    return levels @ basis.T
+
+
+def _between_middles(phones: list[Phone], i: int, reach: float) -> tuple[float, float]:
+    """Where the boundary after phone ``i`` may go: up to ``reach`` from it, no further than either
+    phone's middle, and leaving both SHORTEST."""
+    a, b = phones[i], phones[i + 1]
+    return (max(a.end - reach, (a.start + a.end) / 2, a.start + SHORTEST),
+            min(a.end + reach, (b.start + b.end) / 2, b.end - SHORTEST))
+
+
+def _moved(phones: list[Phone], i: int, t: float) -> None:
+    a, b = phones[i], phones[i + 1]
+    t = round(t, 4)
+    phones[i] = Phone(a.start, t, a.phoneme, a.word, a.word_index)
+    phones[i + 1] = Phone(t, b.end, b.phoneme, b.word, b.word_index)
+
+
+def _opened(phones: list[Phone], samples: np.ndarray, rate: int) -> list[Phone]:
+    """Step 4: a boundary where the mouth opens or closes (EDGES) on the steepest rise or fall of the
+    level of EDGE_LOW_HZ-EDGE_HIGH_HZ within EDGE_REACH, between the two phones' middles."""
+    out = list(phones)
+    at = [i for i in range(len(out) - 1) if (MANNER.get(out[i].phoneme), MANNER.get(out[i + 1].phoneme)) in EDGES]
+    if not at or len(samples) == 0:
+        return out
+    span = round(EDGE_SPAN / HOP)
+    steps = np.arange(-round(EDGE_REACH / HOP) - span, round(EDGE_REACH / HOP) + span + 1) * HOP
+    win = round(WINDOW * rate)
+    freqs = np.fft.rfftfreq(win, 1 / rate)
+    band = (freqs >= EDGE_LOW_HZ) & (freqs < EDGE_HIGH_HZ)
+    for k in range(0, len(at), BATCH // 16):
+        rows = at[k:k + BATCH // 16]
+        times = np.array([out[i].end for i in rows])[:, None] + steps
+        level = 10.0 * np.log10(_power(samples, rate, times.ravel())[:, band].sum(axis=1) + 1e-10)
+        level = level.reshape(len(rows), -1)
+        for i, row, t in zip(rows, level, times, strict=True):
+            sign = EDGES[(MANNER[out[i].phoneme], MANNER[out[i + 1].phoneme])]
+            rise = sign * (row[2 * span:] - row[:-2 * span])
+            candidates = t[span:-span]
+            lo, hi = _between_middles(out, i, EDGE_REACH)
+            allowed = (candidates >= lo - 1e-9) & (candidates <= hi + 1e-9)
+            if not allowed.any() or np.ptp(rise[allowed]) < 1e-6:          # nothing changes there
+                continue
+            _moved(out, i, float(candidates[allowed][np.argmax(rise[allowed])]))
+    return out
+
+
 def _midway(phones: list[Phone], samples: np.ndarray, rate: int) -> list[Phone]:
-    """Step 4: a gradual boundary (GRADUAL pairs) on the point nearest it, within GLIDE_REACH, where
-    the spectrum is as far from the middle of the phone before as from that of the phone after."""
+    """Step 5: a gradual boundary (GRADUAL pairs) on the point nearest it, within GLIDE_REACH and
+    between the two phones' middles, where the spectral envelope is as far from that near the
+    middle of the phone before as from that near the middle of the one after."""
     out = list(phones)
     at = [i for i in range(len(out) - 1) if SIL not in (out[i].phoneme, out[i + 1].phoneme)
           and (MANNER.get(out[i].phoneme), MANNER.get(out[i + 1].phoneme)) in GRADUAL]
     if not at or len(samples) == 0:
         return out
     steps = np.arange(-round(GLIDE_REACH / HOP), round(GLIDE_REACH / HOP) + 1) * HOP
-    thirds = np.array([2, 3, 4]) / 6
-    times = np.array([np.concatenate([out[i].start + (out[i].end - out[i].start) * thirds,
-                                      out[i + 1].start + (out[i + 1].end - out[i + 1].start) * thirds,
-                                      out[i].end + steps]) for i in at])
-    levels = np.concatenate([_band_levels(samples, rate, times[k:k + BATCH // 16].ravel())
-                             for k in range(0, len(at), BATCH // 16)]).reshape(len(at), times.shape[1], -1)
-    for row, i in zip(levels, at, strict=True):
-        a, b = out[i], out[i + 1]
-        candidates = a.end + steps
-        allowed = (candidates >= a.start + SHORTEST) & (candidates <= b.end - SHORTEST)
-        spectra, candidates = row[6:][allowed], candidates[allowed]
-        nearer_after = (np.linalg.norm(spectra - row[:3].mean(axis=0), axis=1)
-                        - np.linalg.norm(spectra - row[3:6].mean(axis=0), axis=1))
-        crossings = np.flatnonzero((nearer_after[:-1] < 0) & (nearer_after[1:] >= 0))
-        if not len(crossings):
-            continue
-        t = round(float(candidates[crossings[np.argmin(np.abs(candidates[crossings] - a.end))]] + HOP / 2), 4)
-        out[i] = Phone(a.start, t, a.phoneme, a.word, a.word_index)
-        out[i + 1] = Phone(t, b.end, b.phoneme, b.word, b.word_index)
+    near = np.arange(GLIDE_POINTS) / GLIDE_POINTS / 3           # the third of the span next to a middle
+    for k in range(0, len(at), BATCH // 16):
+        rows = at[k:k + BATCH // 16]
+        middles = np.array([[(out[i].start + out[i].end) / 2, (out[i + 1].start + out[i + 1].end) / 2] for i in rows])
+        span = middles[:, 1:] - middles[:, :1]
+        times = np.concatenate([middles[:, :1] + span * near, middles[:, 1:] - span * near,
+                                np.array([out[i].end for i in rows])[:, None] + steps], axis=1)
+        spectra = _cepstra(_band_levels(samples, rate, times.ravel())).reshape(len(rows), times.shape[1], -1)
+        for i, row, t in zip(rows, spectra, times, strict=True):
+            candidates = t[2 * GLIDE_POINTS:]
+            lo, hi = _between_middles(out, i, GLIDE_REACH)
+            allowed = (candidates >= lo - 1e-9) & (candidates <= hi + 1e-9)
+            here, candidates = row[2 * GLIDE_POINTS:][allowed], candidates[allowed]
+            nearer_after = (np.linalg.norm(here - row[:GLIDE_POINTS].mean(axis=0), axis=1)
+                            - np.linalg.norm(here - row[GLIDE_POINTS:2 * GLIDE_POINTS].mean(axis=0), axis=1))
+            crossings = np.flatnonzero((nearer_after[:-1] < 0) & (nearer_after[1:] >= 0))
+            if len(crossings):
+                c = candidates[crossings]
+                _moved(out, i, float(c[np.argmin(np.abs(c - out[i].end))] + HOP / 2))
     return out
 
 
 def place_boundaries(phones: list[Phone], samples: np.ndarray, rate: int) -> list[Phone]:
     """The timeline with its boundaries inside speech moved (see the module doc); pauses and
     their edges stay where they are."""
-    return _midway(_shared_to_the_first(_shifted(_snapped(phones, samples, rate))), samples, rate)
+    return _midway(_opened(_shared_to_the_first(_shifted(_snapped(phones, samples, rate))), samples, rate),
+                   samples, rate)
