@@ -206,12 +206,13 @@ def test_word_ends_in_a_shared_sound_of_held_out_speakers_come_closer_to_the_han
 @pytest.mark.slow
 def test_word_offsets_leave_fewer_word_ends_of_held_out_speakers_far_from_the_hand_labels(held_out_timelines,
                                                                                           monkeypatch):
-    """The word offsets were fitted on regions 1-2: on regions 3-4 fewer word ends are more than
-    40 ms off, and the ends they move are closer on average."""
+    """The word offsets were fitted on regions 1-2: on regions 3-4 at least 15 % fewer word ends are
+    more than 40 ms off (23 against 28 since the nasal and glide steps of this version, which leave
+    fewer far ends to the offsets; 23 against 30 before), and the ends they move are closer on average."""
     shifted = _word_end_errors(held_out_timelines)
     monkeypatch.setattr(bounds, "WORD_OFFSETS", {})
     plain = _word_end_errors(held_out_timelines)
-    assert (shifted > 0.04).sum() <= 0.8 * (plain > 0.04).sum()
+    assert (shifted > 0.04).sum() <= 0.85 * (plain > 0.04).sum()
     moved = np.abs(shifted - plain) > 1e-6
     assert moved.sum() >= 50 and shifted[moved].mean() < plain[moved].mean()
 

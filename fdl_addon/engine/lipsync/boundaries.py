@@ -36,7 +36,9 @@ place each boundary between two speech phones more precisely:
    ``EDGE_HIGH_HZ``, up to ``EDGE_REACH`` away and no further than either phone's middle. The
    mouth is shut (or the tongue seals it) during a nasal, whose murmur is a low resonance; the
    vowel's formants fill that band the moment the mouth opens, whereas the whole-band change of
-   step 1 is blurred by the murmur that goes on through the boundary.
+   step 1 is blurred by the murmur that goes on through the boundary. Into a word that starts
+   with its vowel the boundary only moves earlier: such a vowel often starts with a glottal stop
+   or a creak (TIMIT's ``q``), which holds the rise back past the end of the nasal (and the word).
 5. where the spectrum glides from one phone to the other -- a vowel and an approximant, two
    vowels: formants move, and the largest change of step 1 is no sharper there than anywhere in
    the glide -- the boundary moves to the point, up to ``GLIDE_REACH`` away and between the two
@@ -253,6 +255,8 @@ def _opened(phones: list[Phone], samples: np.ndarray, rate: int) -> list[Phone]:
             candidates = t[span:-span]
             lo, hi = _between_middles(out, i, EDGE_REACH)
             allowed = (candidates >= lo - 1e-9) & (candidates <= hi + 1e-9)
+            if sign > 0 and out[i].word_index != out[i + 1].word_index:
+                allowed &= candidates <= out[i].end + 1e-9        # (a glottal onset delays the rise)
             if not allowed.any() or np.ptp(rise[allowed]) < 1e-6:          # nothing changes there
                 continue
             _moved(out, i, float(candidates[allowed][np.argmax(rise[allowed])]))
