@@ -60,6 +60,10 @@ def test_a_glide_between_a_vowel_and_an_approximant_is_cut_at_its_midway():
         assert out[1].start == out[0].end and (out[0].start, out[1].end) == (0.0, 0.5)
     steady = [Phone(0.0, 0.3, "AA", "a", 0), Phone(0.3, 0.5, "S", "as", 0)]       # not a glide: untouched
     assert bounds._midway(steady, samples, rate) == steady
+    twice = [Phone(0.0, 0.215, "AA", "a", 0), Phone(0.215, 0.5, "AA", "ah", 1)]    # one phone said twice
+    assert bounds._midway(twice, samples, rate) == twice
+    liquids = [Phone(0.0, 0.215, "L", "l", 0), Phone(0.215, 0.5, "W", "w", 1)]     # one approximant into another
+    assert abs(bounds._midway(liquids, samples, rate)[0].end - 0.24) <= 0.006
 
 
 def _voice(t, f0, resonances):

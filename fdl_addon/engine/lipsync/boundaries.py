@@ -40,17 +40,18 @@ place each boundary between two speech phones more precisely:
    with its vowel the boundary only moves earlier: such a vowel often starts with a glottal stop
    or a creak (TIMIT's ``q``), which holds the rise back past the end of the nasal (and the word).
 5. where the spectrum glides from one phone to the other -- a vowel and an approximant, two
-   vowels: formants move, and the largest change of step 1 is no sharper there than anywhere in
-   the glide -- the boundary moves to the point, up to ``GLIDE_REACH`` away and between the two
-   phones' middles, where the spectral envelope (the first ``CEPSTRA`` cepstral coefficients of the
-   band energies: formants, not harmonics) is as far from that near the middle of the phone before
-   as from that near the middle of the one after (the glide's midway; "near the middle": over the
-   third of the span between the middles next to each).
+   vowels, two approximants ("girl was": l into w): formants move, and the largest change of
+   step 1 is no sharper there than anywhere in the glide -- the boundary moves to the point, up
+   to ``GLIDE_REACH`` away and between the two phones' middles, where the spectral envelope (the
+   first ``CEPSTRA`` cepstral coefficients of the band energies: formants, not harmonics) is as
+   far from that near the middle of the phone before as from that near the middle of the one
+   after (the glide's midway; "near the middle": over the third of the span between the middles
+   next to each).
 
 On TIMIT (``bench/lipsync_real.py``) steps 4 and 5 (before: step 5 on the band energies at three
-points of each phone) bring 0.827 -> 0.837 of the phone boundaries within 20 ms of the labels
-(regions 1-2: 0.817 -> 0.831, regions 3-4: 0.836 -> 0.842), and 0.803 -> 0.816 in white noise at
-20 dB SNR.
+points of each phone, and not between two approximants) bring 0.827 -> 0.839 of the phone
+boundaries within 20 ms of the labels (regions 1-2: 0.817 -> 0.832, regions 3-4: 0.836 -> 0.845),
+and 0.803 -> 0.816 in white noise at 20 dB SNR. Two copies of one phone are no glide and stay.
 
 Speakers of regions 3-4 were held out to check every step (``bench/lipsync_real.py``). Boundaries
 next to a pause are left alone: :mod:`.refine` places those from the sound's level.
@@ -85,7 +86,8 @@ SHARED_LONGEST = 0.15
 BATCH = 512                  # boundaries whose spectra are computed at a time (bounded memory)
 #: Manner pairs whose spectrum glides from one phone to the other (formants moving): their
 #: boundary is the midway point of the glide, found up to GLIDE_REACH from where steps 1-3 put it.
-GRADUAL = frozenset({("approximant", "vowel"), ("vowel", "approximant"), ("vowel", "vowel")})
+GRADUAL = frozenset({("approximant", "vowel"), ("vowel", "approximant"), ("vowel", "vowel"),
+                     ("approximant", "approximant")})
 GLIDE_REACH = 0.03
 CEPSTRA = 13                 # cepstral coefficients of a glide's spectral envelope
 GLIDE_POINTS = 6             # spectra averaged for each phone's reference near its middle
@@ -269,6 +271,7 @@ def _midway(phones: list[Phone], samples: np.ndarray, rate: int) -> list[Phone]:
     middle of the phone before as from that near the middle of the one after."""
     out = list(phones)
     at = [i for i in range(len(out) - 1) if SIL not in (out[i].phoneme, out[i + 1].phoneme)
+          and out[i].phoneme != out[i + 1].phoneme
           and (MANNER.get(out[i].phoneme), MANNER.get(out[i + 1].phoneme)) in GRADUAL]
     if not at or len(samples) == 0:
         return out
