@@ -16,6 +16,7 @@ from fdl_addon.engine.expressions import ExpressionDatabase
 from fdl_addon.engine.fapfile import read_fap_file
 from fdl_addon.engine.faps import MOUTH, columns
 from fdl_addon.engine.interactive import mouth_shapes as ms
+from fdl_addon.engine.interactive import phone_mouth as pm
 from fdl_addon.engine.interactive.audio_stream import FileAudio, Microphone
 from fdl_addon.engine.interactive.listen import live_speech
 from fdl_addon.engine.interactive.streaming import StreamingEngine
@@ -98,7 +99,7 @@ def test_a_steady_background_noise_alone_never_opens_the_mouth():
 
 def test_the_classes_of_a_recording_follow_its_sounds():
     name = "dr1-fvmh0_sa1"
-    classes = ms.classify(read_audio(SET / f"{name}.wav").samples)
+    classes = pm.classify(read_audio(SET / f"{name}.wav").samples)
     assert len(classes) == pytest.approx(54682 / RATE / ms.HOP, abs=2)
 
     def share(phones, cls):

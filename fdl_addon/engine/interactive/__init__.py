@@ -8,7 +8,9 @@
 - :mod:`.tracker`: face tracking on worker threads (camera or video file).
 - :mod:`.session`: :class:`FollowFaces` (tracker + engine, driven per tick) and :func:`pursuit_video`.
 - :mod:`.audio_stream`: the microphone, or a recording played like one, in 10 ms blocks.
-- :mod:`.mouth_shapes`: mouth classes (closed, narrow, open, rounded) from the sound, hop by hop.
+- :mod:`.mouth_shapes`: sound features per 10 ms hop, the noise floor and speech onset, a rule's class.
+- :mod:`.phone_mouth`: mouth classes (closed, narrow, open, rounded) of live speech, from PocketSphinx's
+  phone loop run block by block.
 - :mod:`.listen`: :class:`Listener` (live speech -> the engine's mouth), :class:`SpeechSession`, :func:`live_speech`.
 - :mod:`.cli`: the ``pursuit`` and ``live-speech`` commands.
 

@@ -1,7 +1,7 @@
 """Live speech: a microphone (or a recording played like one) drives the mouth as it is heard.
 
 A :class:`Listener` takes the blocks of an audio source (:mod:`.audio_stream`) on a queue, and a
-worker thread turns them into mouth classes (:mod:`.mouth_shapes`) and the classes into mouth FAP
+worker thread turns them into mouth classes (:mod:`.phone_mouth`) and the classes into mouth FAP
 frames at the engine's frame rate (:class:`LiveMouth`), which it hands to the streaming engine
 (:meth:`~.streaming.StreamingEngine.submit_mouth`). The engine then synchronises them with the
 expressions and eyes by the scene rules (``(E + 3V) / 4`` while speaking, the lips pinned at a
@@ -27,7 +27,8 @@ from ..lipsync.constraints import LIP_FAPS
 from ..stream import FapStream
 from ..visemes import viseme_table
 from .audio_stream import FileAudio, Microphone, open_audio
-from .mouth_shapes import CLOSED, HOP, NARROW, OPEN, RATE, ROUNDED, MouthClassifier, SoundFeatures
+from .mouth_shapes import CLOSED, HOP, NARROW, OPEN, RATE, ROUNDED
+from .phone_mouth import LiveClassifier
 from .streaming import StreamingEngine
 
 _MOUTH = columns(MOUTH)
@@ -38,8 +39,9 @@ _LIPS = columns(LIP_FAPS)
 CLOSURE_HOLD = 0.12
 #: A closed stretch this long is a pause: the speech weight eases to 0 over SPEECH_RAMP.
 SPEECH_PAUSE, SPEECH_RAMP = 0.30, 0.15
-#: Share of the way to the target shape a frame moves (the rest carries over): no flutter, no lag.
-FOLLOW = 0.7
+#: Share of the way to the target shape a frame moves (the rest carries over): no flutter, and at
+#: 25 frames/s the shape is reached within two frames (0.7 left a third of the way for the next).
+FOLLOW = 0.85
 #: A live consumer shows frames at most this late, even if the audio stalls (seconds).
 MAX_LAG = 0.3
 
@@ -82,8 +84,10 @@ class LiveMouth:
         return out
 
     def _frame(self, hop: int) -> tuple:
-        near = [self._classes.get(h, CLOSED) for h in (hop - 1, hop, hop + 1)]
-        cls = CLOSED if near.count(CLOSED) >= 2 else near[1]
+        # The class most of the frame's hops have (at 25 frames/s four hops share a frame), the
+        # frame's own hop on a tie.
+        near = [self._classes.get(h, CLOSED) for h in (hop - 2, hop - 1, hop, hop + 1)]
+        cls = max(range(4), key=lambda c: (near.count(c), c == near[2]))
         override = None
         if cls == CLOSED:            # lips shut at rest at once; pinned (against an expression) at a stop
             self._closed_for += 1.0 / self.fps
@@ -117,8 +121,7 @@ class Listener:
         self.engine = engine
         self.mouth = LiveMouth(engine.fps)
         self.record = record
-        self._features = SoundFeatures()
-        self._classifier = MouthClassifier()
+        self._classifier = LiveClassifier()
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
         self._blocks: list[np.ndarray] = []
         self._heard = 0                    # samples
@@ -197,16 +200,14 @@ class Listener:
             self._heard += len(block)
             if self.record:
                 self._blocks.append(block)
-            for hop in self._features.push(block):
-                decided = self._classifier.push(*hop)
-                self._add(decided, hop[0] - self._classifier.level)
+            self._add(self._classifier.push(block))
             self._emit(self.mouth.frames_due(self._classifier.decided))
-        self._add(self._classifier.flush(), 0.0)
+        self._add(self._classifier.flush())
         self._emit(self.mouth.frames_due(self._classifier.decided, final=True, duration=self.heard))
 
-    def _add(self, decided, loudness: float) -> None:
-        for hop, cls in decided:
-            self.mouth.add(hop, cls, min(0.0, loudness))
+    def _add(self, decided) -> None:
+        for hop, cls, loudness in decided:
+            self.mouth.add(hop, cls, loudness)
 
     def _emit(self, frames) -> None:
         for frame, values, weight, override in frames:

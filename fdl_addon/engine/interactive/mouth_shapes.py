@@ -1,4 +1,4 @@
-"""Mouth shapes from the sound alone, block by block: the classifier behind live speech.
+"""The sound features of live speech, block by block, and a hand-made rule's mouth class per hop.
 
 Every 10 ms hop (:data:`HOP`) a 32 ms Hann window (the first window stands for the hops before its
 centre) is transformed (numpy FFT) and reduced to a level, five band shares, the spectral centroid
@@ -14,10 +14,8 @@ stream goes, so no microphone gain needs setting: the noise floor (a low percent
 - ``OPEN``: a first formant of 560 Hz or more near the speech level (a, e, o).
 
 Speech starts only after :data:`ONSET_HOPS` hops well over the floor (:data:`ONSET_DB`: a click or a
-breath in a pause does not open the mouth) and a hop's class is the majority of its neighbours
-within :data:`LOOKAHEAD_HOPS` either side, so a decision waits for that many hops of audio: with the
-window's half length this is the classifier's whole look-ahead (about 40 ms). Closures win the
-vote when two hops of them are seen, so a short stop still closes the lips.
+breath in a pause does not open the mouth). The live mouth (:mod:`.phone_mouth`) reads these
+features, the rule's class and this onset gate beside the phones PocketSphinx recognises.
 """
 
 from __future__ import annotations
@@ -29,8 +27,8 @@ import numpy as np
 RATE = 16000
 HOP = 0.01                       # seconds between decisions
 WINDOW = 512                     # samples (32 ms at 16 kHz)
-LOOKAHEAD_HOPS = 2               # hops after the decided one that its vote waits for
 ONSET_HOPS = 3                   # loud hops before speech counts as started
+SPEECH_TAIL_HOPS = 15            # hops after speech in which a quiet sound may still be part of it
 
 CLOSED, NARROW, OPEN, ROUNDED = range(4)
 #: MPEG-4 viseme -> the class it falls in (how the offline aligner's mouth is compared with ours).
@@ -53,6 +51,7 @@ CLOSURE_DB = 20.0                # a closure: this far under the loudest of the 
 VOICE_BAR_DB = 24.0              # ... or a voiced closure (all energy under 350 Hz) this far under it
 RECENT_HOPS = 8
 OPEN_DB = 14.0                   # open vowels are within this of the speech level
+TAIL_DB = 25.0                   # speech is within this of the speech level (a breath in a pause is not)
 # Shares of the 80 Hz - 8 kHz energy per band (low, F1, F2, F3, high):
 FRICATIVE_SHARE = 0.15           # above 4 kHz: a fricative or a stop's burst
 VOICE_BAR = 0.75                 # under 350 Hz, with under NO_FORMANTS in 1-4 kHz: a voice bar
@@ -115,22 +114,21 @@ class SoundFeatures:
 
 
 class MouthClassifier:
-    """Hop features -> mouth classes, with the level trackers and the vote (see the module doc).
-
-    :meth:`push` takes one hop's features and returns the ``(hop index, class)`` pairs decided by
-    it (one, once the look-ahead is filled); :meth:`flush` decides the remaining hops at the end.
-    """
+    """Hop features -> the hand-made rule's mouth class of each hop, with the level trackers (see
+    the module doc). :attr:`sounding` says whether the last hop may be speech: past the onset gate
+    and within :data:`TAIL_DB` of the speech level, or within :data:`SPEECH_TAIL_HOPS` of such a hop
+    and more than half of :data:`SILENT_DB` over the noise floor (a closure, a word's weak end; a
+    breath before the first word or in a pause is not speech)."""
 
     def __init__(self):
         self.floor = None                  # dB
         self.level = None                  # dB
-        self._raw: deque[int] = deque()
+        self.sounding = False
+        self._since_speech = SPEECH_TAIL_HOPS + 1    # hops since the last one near the speech level
         self._loud_run = 0
         self._speaking = False
         self._recent: deque[float] = deque(maxlen=RECENT_HOPS)
         self._history: deque[float] = deque(maxlen=FLOOR_HOPS)
-        self.hops = 0                      # hops pushed
-        self.decided = 0                   # hops decided
 
     def raw_class(self, level_db: float, shares: np.ndarray, centroid: float, f1_hz: float) -> int:
         """The class of one hop on its own (updates the trackers)."""
@@ -148,6 +146,10 @@ class MouthClassifier:
             self._speaking = False
         self._recent.append(level_db)
         drop = max(self._recent) - level_db
+        near_speech = self._speaking and level_db > self.level - TAIL_DB
+        self._since_speech = 0 if near_speech else self._since_speech + 1
+        self.sounding = near_speech or (self._since_speech <= SPEECH_TAIL_HOPS
+                                        and level_db > self.floor + 0.5 * SILENT_DB)
         low, f1, f2, f3, high = shares
         formants = f2 + f3
         if not self._speaking or not loud or drop > CLOSURE_DB:
@@ -163,38 +165,3 @@ class MouthClassifier:
         if centroid < ROUND_CENTROID_HZ and f1_hz >= NASAL_F1_HZ:
             return ROUNDED
         return NARROW
-
-    def push(self, level_db: float, shares: np.ndarray, centroid: float, f1_hz: float) -> list[tuple[int, int]]:
-        self._raw.append(self.raw_class(level_db, shares, centroid, f1_hz))
-        self.hops += 1
-        return self._decide(final=False)
-
-    def flush(self) -> list[tuple[int, int]]:
-        return self._decide(final=True)
-
-    def _decide(self, final: bool) -> list[tuple[int, int]]:
-        out = []
-        while self.decided < self.hops and (final or self.hops - self.decided > LOOKAHEAD_HOPS):
-            first = self.hops - len(self._raw)           # hop index of self._raw[0]
-            i = self.decided - first
-            lo, hi = max(0, i - LOOKAHEAD_HOPS), min(len(self._raw), i + LOOKAHEAD_HOPS + 1)
-            votes = [self._raw[k] for k in range(lo, hi)]
-            if self._raw[i] == CLOSED and votes.count(CLOSED) >= 2:
-                cls = CLOSED
-            else:
-                cls = max(range(4), key=lambda c: (votes.count(c), c == self._raw[i]))
-            out.append((self.decided, cls))
-            self.decided += 1
-            while self.decided - (self.hops - len(self._raw)) > LOOKAHEAD_HOPS:
-                self._raw.popleft()
-        return out
-
-
-def classify(samples: np.ndarray) -> np.ndarray:
-    """The class of every hop of a whole recording (16 kHz mono), as the stream would decide it."""
-    features, classifier = SoundFeatures(), MouthClassifier()
-    out = []
-    for hop in features.push(samples):
-        out += classifier.push(*hop)
-    out += classifier.flush()
-    return np.array([c for _, c in out], dtype=np.int64)
