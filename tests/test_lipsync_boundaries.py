@@ -62,8 +62,10 @@ def test_a_glide_between_a_vowel_and_an_approximant_is_cut_at_its_midway():
     assert bounds._midway(steady, samples, rate) == steady
     twice = [Phone(0.0, 0.215, "AA", "a", 0), Phone(0.215, 0.5, "AA", "ah", 1)]    # one phone said twice
     assert bounds._midway(twice, samples, rate) == twice
-    liquids = [Phone(0.0, 0.215, "L", "l", 0), Phone(0.215, 0.5, "W", "w", 1)]     # one approximant into another
+    liquids = [Phone(0.0, 0.215, "L", "lw", 0), Phone(0.215, 0.5, "W", "lw", 0)]   # one approximant into another
     assert abs(bounds._midway(liquids, samples, rate)[0].end - 0.24) <= 0.006
+    apart = [Phone(0.0, 0.215, "L", "l", 0), Phone(0.215, 0.5, "W", "w", 1)]       # ... of two words: a join
+    assert bounds._midway(apart, samples, rate) == apart
 
 
 def _voice(t, f0, resonances):

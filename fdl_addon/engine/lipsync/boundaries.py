@@ -39,19 +39,20 @@ place each boundary between two speech phones more precisely:
    step 1 is blurred by the murmur that goes on through the boundary. Into a word that starts
    with its vowel the boundary only moves earlier: such a vowel often starts with a glottal stop
    or a creak (TIMIT's ``q``), which holds the rise back past the end of the nasal (and the word).
-5. where the spectrum glides from one phone to the other -- a vowel and an approximant, two
-   vowels, two approximants ("girl was": l into w): formants move, and the largest change of
-   step 1 is no sharper there than anywhere in the glide -- the boundary moves to the point, up
-   to ``GLIDE_REACH`` away and between the two phones' middles, where the spectral envelope (the
-   first ``CEPSTRA`` cepstral coefficients of the band energies: formants, not harmonics) is as
-   far from that near the middle of the phone before as from that near the middle of the one
-   after (the glide's midway; "near the middle": over the third of the span between the middles
-   next to each).
+5. where the spectrum glides from one phone to the other -- a vowel and an approximant, two vowels,
+   two approximants of one word ("already": l into r; across words, as "purple wave", the cut cost
+   more than it gave on words said apart and joined, and 0.003 on TIMIT): formants move, and the
+   largest change of step 1 is no sharper there than anywhere in the glide -- the boundary moves to
+   the point, up to ``GLIDE_REACH`` away and between the two phones' middles, where the spectral
+   envelope (the first ``CEPSTRA`` cepstral coefficients of the band energies: formants, not
+   harmonics) is as far from that near the middle of the phone before as from that near the middle
+   of the one after (the glide's midway; "near the middle": over the third of the span between the
+   middles next to each).
 
 On TIMIT (``bench/lipsync_real.py``) steps 4 and 5 (before: step 5 on the band energies at three
-points of each phone, and not between two approximants) bring 0.827 -> 0.839 of the phone
-boundaries within 20 ms of the labels (regions 1-2: 0.817 -> 0.832, regions 3-4: 0.836 -> 0.845),
-and 0.803 -> 0.816 in white noise at 20 dB SNR. Two copies of one phone are no glide and stay.
+points of each phone, and not between two approximants) bring 0.827 -> 0.836 of the phone
+boundaries within 20 ms of the labels (regions 1-2: 0.817 -> 0.829, regions 3-4: 0.836 -> 0.843).
+Two copies of one phone are no glide and stay.
 
 Speakers of regions 3-4 were held out to check every step (``bench/lipsync_real.py``). Boundaries
 next to a pause are left alone: :mod:`.refine` places those from the sound's level.
@@ -272,7 +273,9 @@ def _midway(phones: list[Phone], samples: np.ndarray, rate: int) -> list[Phone]:
     out = list(phones)
     at = [i for i in range(len(out) - 1) if SIL not in (out[i].phoneme, out[i + 1].phoneme)
           and out[i].phoneme != out[i + 1].phoneme
-          and (MANNER.get(out[i].phoneme), MANNER.get(out[i + 1].phoneme)) in GRADUAL]
+          and (MANNER.get(out[i].phoneme), MANNER.get(out[i + 1].phoneme)) in GRADUAL
+          and not (out[i].word_index != out[i + 1].word_index
+                   and MANNER.get(out[i].phoneme) == MANNER.get(out[i + 1].phoneme) == "approximant")]
     if not at or len(samples) == 0:
         return out
     steps = np.arange(-round(GLIDE_REACH / HOP), round(GLIDE_REACH / HOP) + 1) * HOP
