@@ -30,6 +30,7 @@ from collections import deque
 
 import numpy as np
 
+from ..lipsync.audio import to_pcm16
 from ..lipsync.decoder import FILLER
 from ..lipsync.phonemes import viseme_segments
 from ..lipsync.timeline import SIL, Phone
@@ -74,7 +75,7 @@ def _decoder():
 
 
 class PhoneLoop:
-    """PocketSphinx's all-phone search over a stream: :meth:`push` 16-bit PCM, read
+    """PocketSphinx's all-phone search over a stream: :meth:`push` samples, read
     :meth:`timeline` (seconds since the stream's start), :meth:`restart` in a pause, :meth:`close`
     at the end (the decoder goes back for the next stream)."""
 
@@ -85,9 +86,9 @@ class PhoneLoop:
         self.hops = 0                       # hops pushed in it
         self._before: list[Phone] = []      # the last closed utterance's last phones
 
-    def push(self, pcm: np.ndarray) -> None:
-        self._decoder.process_raw(pcm.tobytes(), False, False)
-        self.hops += len(pcm) // _HOP
+    def push(self, samples: np.ndarray) -> None:
+        self._decoder.process_raw(to_pcm16(samples), False, False)
+        self.hops += len(samples) // _HOP
 
     def _current(self) -> list[Phone]:
         return [Phone((self.start + s.start_frame) * HOP, (self.start + s.end_frame + 1) * HOP,
@@ -143,7 +144,7 @@ class LiveClassifier:
             raw = self._sound.raw_class(*hop)
             self._rows.append((raw, self._sound.sounding, min(0.0, hop[0] - self._sound.level)))
             self._quiet_run = 0 if self._sound.sounding else self._quiet_run + 1
-        self._loop.push((np.clip(samples, -1.0, 1.0) * 32767).astype(np.int16))
+        self._loop.push(samples)
         self.heard += 1
         out = []
         while self.decided + LAG_HOPS < self.heard and self.decided < self._first + len(self._rows):

@@ -135,6 +135,14 @@ def _changes(samples: np.ndarray, rate: int, times: np.ndarray) -> np.ndarray:
     return out
 
 
+def _moved(phones: list[Phone], i: int, t: float) -> None:
+    """The boundary after phone ``i`` put at ``t`` (to 0.1 ms)."""
+    a, b = phones[i], phones[i + 1]
+    t = round(t, 4)
+    phones[i] = Phone(a.start, t, a.phoneme, a.word, a.word_index)
+    phones[i + 1] = Phone(t, b.end, b.phoneme, b.word, b.word_index)
+
+
 def _snapped(phones: list[Phone], samples: np.ndarray, rate: int) -> list[Phone]:
     """Step 1: boundaries between phones of different manners on the largest spectral change."""
     out = list(phones)
@@ -151,9 +159,7 @@ def _snapped(phones: list[Phone], samples: np.ndarray, rate: int) -> list[Phone]
         allowed = (candidates >= a.start + SHORTEST) & (candidates <= b.end - SHORTEST)
         if not allowed.any() or np.ptp(change[row][allowed]) < 1e-6:      # nothing changes there
             continue
-        t = round(float(candidates[np.flatnonzero(allowed)[np.argmax(change[row][allowed])]]), 4)
-        out[i] = Phone(a.start, t, a.phoneme, a.word, a.word_index)
-        out[i + 1] = Phone(t, b.end, b.phoneme, b.word, b.word_index)
+        _moved(out, i, float(candidates[np.flatnonzero(allowed)[np.argmax(change[row][allowed])]]))
     return out
 
 
@@ -173,8 +179,7 @@ def _shifted(phones: list[Phone]) -> list[Phone]:
         t = min(max(target, a.start + SHORTEST), b.end - SHORTEST)
         if not min(a.end, target) <= t <= max(a.end, target):    # a phone already that short
             continue
-        out[i] = Phone(a.start, round(t, 4), a.phoneme, a.word, a.word_index)
-        out[i + 1] = Phone(round(t, 4), b.end, b.phoneme, b.word, b.word_index)
+        _moved(out, i, t)
     return out
 
 
@@ -191,9 +196,7 @@ def _shared_to_the_first(phones: list[Phone]) -> list[Phone]:
         a, b = out[i], out[i + 1]
         if a.word_index == b.word_index or SIL in (a.phoneme, b.phoneme) or not _one_sound(a, b):
             continue
-        t = round(max(b.end - SHORTEST, a.end), 4)
-        out[i] = Phone(a.start, t, a.phoneme, a.word, a.word_index)
-        out[i + 1] = Phone(t, b.end, b.phoneme, b.word, b.word_index)
+        _moved(out, i, max(b.end - SHORTEST, a.end))
     return out
 
 
@@ -228,13 +231,6 @@ def _between_middles(phones: list[Phone], i: int, reach: float) -> tuple[float, 
             min(a.end + reach, (b.start + b.end) / 2, b.end - SHORTEST))
 
 
-def _moved(phones: list[Phone], i: int, t: float) -> None:
-    a, b = phones[i], phones[i + 1]
-    t = round(t, 4)
-    phones[i] = Phone(a.start, t, a.phoneme, a.word, a.word_index)
-    phones[i + 1] = Phone(t, b.end, b.phoneme, b.word, b.word_index)
-
-
 def _opened(phones: list[Phone], samples: np.ndarray, rate: int) -> list[Phone]:
     """Step 4: a boundary where the mouth opens or closes (EDGES) on the steepest rise or fall of the
     level of EDGE_LOW_HZ-EDGE_HIGH_HZ within EDGE_REACH, between the two phones' middles."""
@@ -266,16 +262,20 @@ def _opened(phones: list[Phone], samples: np.ndarray, rate: int) -> list[Phone]:
     return out
 
 
+def _gradual(a: Phone, b: Phone) -> bool:
+    """Whether the boundary between ``a`` and ``b`` is a glide (step 5): a GRADUAL manner pair of
+    two different phones, two approximants only inside a word."""
+    pair = (MANNER.get(a.phoneme), MANNER.get(b.phoneme))
+    return (pair in GRADUAL and a.phoneme != b.phoneme
+            and not (pair == ("approximant", "approximant") and a.word_index != b.word_index))
+
+
 def _midway(phones: list[Phone], samples: np.ndarray, rate: int) -> list[Phone]:
     """Step 5: a gradual boundary (GRADUAL pairs) on the point nearest it, within GLIDE_REACH and
     between the two phones' middles, where the spectral envelope is as far from that near the
     middle of the phone before as from that near the middle of the one after."""
     out = list(phones)
-    at = [i for i in range(len(out) - 1) if SIL not in (out[i].phoneme, out[i + 1].phoneme)
-          and out[i].phoneme != out[i + 1].phoneme
-          and (MANNER.get(out[i].phoneme), MANNER.get(out[i + 1].phoneme)) in GRADUAL
-          and not (out[i].word_index != out[i + 1].word_index
-                   and MANNER.get(out[i].phoneme) == MANNER.get(out[i + 1].phoneme) == "approximant")]
+    at = [i for i in range(len(out) - 1) if _gradual(out[i], out[i + 1])]
     if not at or len(samples) == 0:
         return out
     steps = np.arange(-round(GLIDE_REACH / HOP), round(GLIDE_REACH / HOP) + 1) * HOP
