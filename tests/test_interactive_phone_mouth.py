@@ -83,3 +83,23 @@ def test_the_recogniser_is_loaded_once_for_the_streams_of_a_process(decided):
     again = pm.PhoneLoop()
     assert again._decoder is loop._decoder
     again.close()
+
+
+def click(rng: np.random.Generator, peak: float) -> np.ndarray:
+    """A lip smack: 40 ms of noise above 4 kHz dying away fast, as loud as the speech's peak."""
+    burst = np.diff(rng.standard_normal(int(0.04 * RATE) + 1)) * np.exp(-np.arange(int(0.04 * RATE)) / (0.008 * RATE))
+    return (burst * peak / np.abs(burst).max()).astype(np.float32)
+
+
+def test_a_lip_smack_before_the_first_word_does_not_open_the_mouth():
+    """The recogniser hears a click as a stop; a real smack (in its labelled leading pause) and one
+    added before another speaker's line keep the mouth shut, and the speech still opens it."""
+    real = pm.classify(read_audio(SET / "dr2-faem0_si2022.wav").samples)      # smack at 0.13-0.19 s, speech at 0.62 s
+    assert np.all(real[:int(0.6 / HOP)] == CLOSED)
+    rng = np.random.default_rng(5)
+    speech = read_audio(SET / f"{HELD_OUT[1]}.wav").samples
+    room = 0.0005 * rng.standard_normal(int(0.9 * RATE)).astype(np.float32)
+    room[int(0.4 * RATE):int(0.44 * RATE)] += click(rng, float(np.abs(speech).max()))
+    classes = pm.classify(np.concatenate([room, speech]))
+    assert np.all(classes[:int(0.9 / HOP)] == CLOSED)
+    assert np.mean(classes[int(0.9 / HOP):] != CLOSED) > 0.5

@@ -13,9 +13,14 @@ stream goes, so no microphone gain needs setting: the noise floor (a low percent
 - ``NARROW``: fricatives (energy above 4 kHz) and the other voiced sounds (i, n, l, r, schwa);
 - ``OPEN``: a first formant of 560 Hz or more near the speech level (a, e, o).
 
-Speech starts only after :data:`ONSET_HOPS` hops well over the floor (:data:`ONSET_DB`: a click or a
-breath in a pause does not open the mouth). The live mouth (:mod:`.phone_mouth`) reads these
-features, the rule's class and this onset gate beside the phones PocketSphinx recognises.
+Speech starts only after :data:`ONSET_HOPS` hops well over the floor (:data:`ONSET_DB`: a breath in
+a pause does not open the mouth). A sound after a pause that is mostly above 4 kHz and falls back
+:data:`TRANSIENT_DB` under its peak within :data:`TRANSIENT_HOPS` of its start was a transient (a lip
+smack, a click of the tongue, a knock on the desk), not the start of speech: a stop's burst is
+followed by its aspiration or its vowel, and a short voiced syllable is voiced. The onset is then
+taken back (:attr:`MouthClassifier.retracted`), the speech level with it. The live mouth
+(:mod:`.phone_mouth`) reads these features, the rule's class and this onset gate beside the phones
+PocketSphinx recognises.
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ HOP = 0.01                       # seconds between decisions
 WINDOW = 512                     # samples (32 ms at 16 kHz)
 ONSET_HOPS = 3                   # loud hops before speech counts as started
 SPEECH_TAIL_HOPS = 15            # hops after speech in which a quiet sound may still be part of it
+TRANSIENT_HOPS = 6               # an onset whose sound falls back within this many hops was a transient
 
 CLOSED, NARROW, OPEN, ROUNDED = range(4)
 #: MPEG-4 viseme -> the class it falls in (how the offline aligner's mouth is compared with ours).
@@ -52,6 +58,8 @@ VOICE_BAR_DB = 24.0              # ... or a voiced closure (all energy under 350
 RECENT_HOPS = 8
 OPEN_DB = 14.0                   # open vowels are within this of the speech level
 TAIL_DB = 25.0                   # speech is within this of the speech level (a breath in a pause is not)
+TRANSIENT_DB = 20.0              # ... falls back this far under its peak
+TRANSIENT_HIGH = 0.5             # ... and had this share of its energy above 4 kHz (a click; speech is voiced)
 # Shares of the 80 Hz - 8 kHz energy per band (low, F1, F2, F3, high):
 FRICATIVE_SHARE = 0.15           # above 4 kHz: a fricative or a stop's burst
 VOICE_BAR = 0.75                 # under 350 Hz, with under NO_FORMANTS in 1-4 kHz: a voice bar
@@ -118,7 +126,8 @@ class MouthClassifier:
     the module doc). :attr:`sounding` says whether the last hop may be speech: past the onset gate
     and within :data:`TAIL_DB` of the speech level, or within :data:`SPEECH_TAIL_HOPS` of such a hop
     and more than half of :data:`SILENT_DB` over the noise floor (a closure, a word's weak end; a
-    breath before the first word or in a pause is not speech)."""
+    breath before the first word or in a pause is not speech). :attr:`retracted` is the number of
+    hops just heard that the last hop showed to be a transient, not speech (mostly 0)."""
 
     def __init__(self):
         self.floor = None                  # dB
@@ -127,8 +136,30 @@ class MouthClassifier:
         self._since_speech = SPEECH_TAIL_HOPS + 1    # hops since the last one near the speech level
         self._loud_run = 0
         self._speaking = False
+        # Since a loud run began after a pause: [hops after its first, peak dB, sum of high shares, level before]
+        self._onset: list | None = None
+        self.retracted = 0
         self._recent: deque[float] = deque(maxlen=RECENT_HOPS)
         self._history: deque[float] = deque(maxlen=FLOOR_HOPS)
+
+    def _transient(self, level_db: float, high: float, before: float) -> int:
+        """The hops to take back if this one shows the sound that began after a pause to be a
+        transient (mostly above 4 kHz, and back under its peak by TRANSIENT_DB within
+        TRANSIENT_HOPS); its onset is taken back with them."""
+        if self._loud_run == 1 and not self._speaking and self._since_speech > SPEECH_TAIL_HOPS:
+            self._onset = [0, level_db, high, before]
+            return 0
+        if self._onset is None:
+            return 0
+        onset = self._onset
+        if level_db < onset[1] - TRANSIENT_DB and onset[2] / (onset[0] + 1) > TRANSIENT_HIGH:
+            self._onset, self._loud_run, self._speaking, self.level = None, 0, False, onset[3]
+            self._since_speech = SPEECH_TAIL_HOPS + 1
+            return onset[0] + 1
+        onset[0], onset[1], onset[2] = onset[0] + 1, max(onset[1], level_db), onset[2] + high
+        if onset[0] >= TRANSIENT_HOPS:
+            self._onset = None
+        return 0
 
     def raw_class(self, level_db: float, shares: np.ndarray, centroid: float, f1_hz: float) -> int:
         """The class of one hop on its own (updates the trackers)."""
@@ -136,10 +167,12 @@ class MouthClassifier:
         if self.level is None:
             self.level = level_db + 30.0
         self.floor = float(np.percentile(self._history, FLOOR_PERCENTILE))
+        before = self.level
         self.level = level_db if level_db > self.level else max(self.level - LEVEL_FALL, self.floor + 30.0)
         loud = level_db > self.floor + SILENT_DB and level_db > self.level - 45.0
         strong = level_db > self.floor + ONSET_DB
         self._loud_run = self._loud_run + 1 if (loud and (strong or self._speaking)) else 0
+        self.retracted = self._transient(level_db, shares[-1], before)
         if self._loud_run >= ONSET_HOPS:
             self._speaking = True
         elif not loud and self._loud_run == 0 and level_db < self.floor + 0.5 * SILENT_DB:

@@ -38,7 +38,8 @@ from .mouth_shapes import CLASS_OF_VISEME, CLOSED, HOP, NARROW, OPEN, RATE, Mout
 
 #: Hops heard after a hop before it is decided (60 ms: with the 10 ms frame pairing of
 #: :class:`~.listen.LiveMouth`, a frame is ready 80 ms after its time). On the development speakers
-#: 9 hops agreed no better, 3 clearly worse.
+#: 9 hops agreed no better, 3 clearly worse. No fewer than :data:`~.mouth_shapes.TRANSIENT_HOPS`: by
+#: then a transient is known as one.
 LAG_HOPS = 6
 #: All-phone search settings, chosen on the development speakers: language weight 1 (the phone
 #: trigram's default 6.5 lets it override the sound; 2 already agrees 0.1 less), beams of 1e-8 (wider
@@ -142,6 +143,8 @@ class LiveClassifier:
     def _hop(self, samples: np.ndarray) -> list[tuple[int, int, float]]:
         for hop in self._features.push(samples):
             raw = self._sound.raw_class(*hop)
+            for back in range(1, min(self._sound.retracted, len(self._rows)) + 1):    # a transient after all
+                self._rows[-back] = (self._rows[-back][0], False, self._rows[-back][2])
             self._rows.append((raw, self._sound.sounding, min(0.0, hop[0] - self._sound.level)))
             self._quiet_run = 0 if self._sound.sounding else self._quiet_run + 1
         self._loop.push(samples)
