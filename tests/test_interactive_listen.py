@@ -1,11 +1,14 @@
 """Live speech without hardware: real recordings played through the microphone's code path (blocks on
 a queue, a worker thread, the streaming engine), at real-time pace or as fast as read; the
-engine's synchronisation rules applied to the live mouth; the microphone failing with one line."""
+engine's synchronisation rules applied to the live mouth; a microphone that records only at its own
+rate; the microphone failing with one line."""
 
 from __future__ import annotations
 
+import threading
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -15,6 +18,7 @@ from fdl_addon.engine.errors import FDLInputError
 from fdl_addon.engine.expressions import ExpressionDatabase
 from fdl_addon.engine.fapfile import read_fap_file
 from fdl_addon.engine.faps import MOUTH, columns
+from fdl_addon.engine.interactive import audio_stream
 from fdl_addon.engine.interactive import mouth_shapes as ms
 from fdl_addon.engine.interactive import phone_mouth as pm
 from fdl_addon.engine.interactive.audio_stream import FileAudio, Microphone
@@ -183,3 +187,52 @@ def test_the_microphone_without_portaudio_or_a_device_is_one_clear_error():
         Microphone().start(got.append)
     assert "libportaudio2" in str(err.value) or "cannot open the microphone" in str(err.value)
     assert got == []
+
+
+class _OnlyAt48k:
+    """A stand-in for the hardware this machine lacks: PortAudio's input stream of a device that
+    records only at 48 kHz (as some drivers do), playing ``speech`` (48 kHz) at real-time pace."""
+
+    speech: np.ndarray
+
+    def __init__(self, samplerate, channels, dtype, device, blocksize, callback):
+        if samplerate != 48000:
+            raise RuntimeError("Error opening InputStream: Invalid sample rate [PaErrorCode -9997]")
+        self.blocksize, self.callback = blocksize, callback
+        self.thread = threading.Thread(target=self._play, daemon=True)
+
+    def _play(self):
+        start = time.perf_counter()
+        for k, at in enumerate(range(0, len(self.speech), self.blocksize)):
+            time.sleep(max(0.0, start + (k + 1) * self.blocksize / 48000 - time.perf_counter()))
+            block = self.speech[at:at + self.blocksize]
+            self.callback(block[:, None], len(block), None, None)
+
+    def start(self):
+        self.thread.start()
+
+    def stop(self):
+        self.thread.join()
+
+    def close(self):
+        pass
+
+
+def test_a_microphone_that_records_only_at_its_own_rate_is_heard_at_16_khz(monkeypatch):
+    name = "dr4-maeb0_sx360"
+    _OnlyAt48k.speech = read_audio(SET / f"{name}.wav", rate=48000).samples
+    opened = []
+    device = SimpleNamespace(InputStream=lambda **kw: opened.append(_OnlyAt48k(**kw)) or opened[-1],
+                             query_devices=lambda device, kind: {"default_samplerate": 48000.0})
+    monkeypatch.setattr(audio_stream, "sounddevice_module", lambda: device)
+    got = []
+    mic = Microphone()
+    mic.start(got.append)
+    opened[-1].thread.join()
+    mic.stop()
+    assert mic.rate == 48000 and got[-1] is None
+    heard = np.concatenate(got[:-1])
+    speech = read_audio(SET / f"{name}.wav").samples
+    assert len(speech) - 32 <= len(heard) <= len(speech)
+    live, own = pm.classify(heard), pm.classify(speech)
+    assert np.mean(live == own[:len(live)]) > 0.95          # the mouth it drives is the same

@@ -1,5 +1,6 @@
 """Reading speech: WAV (PCM 8-32-bit, float, mu-law, A-law, ADPCM, RF64), FLAC, OGG, MP3, arrays in
-memory, stereo, 8-48 kHz; and one clear error naming the file for what cannot be read."""
+memory, stereo, 8-48 kHz, a stream of blocks at a microphone's rate; and one clear error naming the
+file for what cannot be read."""
 
 import shutil
 import subprocess
@@ -8,7 +9,7 @@ import numpy as np
 import pytest
 
 from fdl_addon.engine.errors import AudioError
-from fdl_addon.engine.lipsync.audio import audio_of, read_audio
+from fdl_addon.engine.lipsync.audio import StreamResampler, audio_of, read_audio
 
 pytestmark = pytest.mark.skipif(not (shutil.which("espeak-ng") and shutil.which("sox")),
                                 reason="needs espeak-ng and sox")
@@ -150,3 +151,26 @@ def test_samples_in_memory_stereo_any_type(speech, dtype):
 def test_samples_in_memory_bad_shape():
     with pytest.raises(AudioError, match="samples"):
         audio_of(np.zeros((2, 3, 4)), 16000)
+
+
+@pytest.mark.parametrize("rate", [48000, 44100, 22050, 8000])
+def test_a_stream_in_blocks_of_any_length_is_resampled_as_a_file_is(speech, tmp_path, rate):
+    """A microphone's blocks at its own rate: the same 16 kHz signal as the whole recording read at
+    once (the same filter), close to sox's, and never more than the filter's half-width behind."""
+    tmp, src, ref = speech
+    made = tmp_path / f"at{rate}.wav"
+    subprocess.run(["sox", str(src), "-r", str(rate), "-b", "32", "-e", "floating-point", str(made)], check=True)
+    import soundfile
+
+    x, _ = soundfile.read(str(made), dtype="float32")
+    whole = audio_of(x, rate).samples
+    stream = StreamResampler(rate)
+    rng = np.random.default_rng(rate)
+    cuts = np.cumsum(rng.integers(1, 1500, size=len(x) // 100))
+    blocks = [stream.push(b) for b in np.split(x, cuts[cuts < len(x)])]
+    got = np.concatenate(blocks)
+    assert len(whole) - 32 <= len(got) <= len(whole)          # under 2 ms behind
+    n = len(got)
+    assert np.max(np.abs((got - got.mean()) - (whole[:n] - whole[:n].mean()))) < 1e-4
+    if rate >= 16000:
+        assert _correlation(got, ref) > 0.99

@@ -8,6 +8,9 @@ pace (:class:`FileAudio`, ``pace=True``) runs the very code path a microphone do
 :class:`Microphone` reads the default input device (or a chosen one) through ``sounddevice``
 (PortAudio). It is imported when the microphone starts, never before; when the package, the
 PortAudio library or an input device is missing, starting fails with one :class:`FDLInputError`.
+A device that cannot record at 16 kHz (some drivers take only their own rate: 44.1 or 48 kHz) is
+opened at its default rate, and its blocks are resampled to 16 kHz by the polyphase filter that
+reads recordings (:class:`~..lipsync.audio.StreamResampler`).
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..errors import FDLInputError
+from ..lipsync.audio import StreamResampler, read_audio
 from .mouth_shapes import RATE
 
 #: Seconds of audio per block (10 ms: the classifier's hop).
@@ -41,8 +45,6 @@ class FileAudio:
             self.samples = np.asarray(speech, dtype=np.float32)
             self.name = name or "<samples>"
         else:
-            from ..lipsync.audio import read_audio
-
             self.samples = read_audio(speech).samples.astype(np.float32)
             self.name = name or os.fspath(speech)
         self.live = pace
@@ -89,13 +91,15 @@ def sounddevice_module():
 
 
 class Microphone:
-    """The default input device (``device=None``) or a PortAudio device index or name, at 16 kHz mono."""
+    """The default input device (``device=None``) or a PortAudio device index or name, mono, handed
+    on at 16 kHz (:attr:`rate`: the rate the device records at)."""
 
     live = True
 
     def __init__(self, device: int | str | None = None):
         self.device = device
         self.name = "the microphone" if device is None else f"microphone {device!r}"
+        self.rate: int | None = None
         self.started_at: float | None = None
         self._stream = None
         self._sink: Sink | None = None
@@ -103,18 +107,41 @@ class Microphone:
     def start(self, sink: Sink) -> None:
         sd = sounddevice_module()
         self._sink = sink
-
-        def callback(indata, frames, when, status):  # PortAudio's thread
-            sink(indata[:, 0].copy())
         try:
-            stream = sd.InputStream(samplerate=RATE, channels=1, dtype="float32", device=self.device,
-                                    blocksize=int(round(BLOCK * RATE)), callback=callback)
-            stream.start()
+            stream = self._opened(sd, RATE, sink)
         except Exception as exc:  # noqa: BLE001 - PortAudioError, ValueError (no such device), ...
-            raise FDLInputError(f"cannot open {self.name} ({' '.join(str(exc).split())}); "
-                                "is one connected, and may this program use it?") from None
+            own = self._own_rate(sd)
+            if own in (None, RATE):
+                raise self._failed(exc) from None
+            try:
+                stream = self._opened(sd, own, sink)
+            except Exception as again:  # noqa: BLE001 - as above
+                raise self._failed(again) from None
         self._stream = stream
         self.started_at = time.perf_counter()
+
+    def _opened(self, sd, rate: int, sink: Sink):
+        resampler = None if rate == RATE else StreamResampler(rate, RATE)
+
+        def callback(indata, frames, when, status):  # PortAudio's thread
+            block = indata[:, 0].copy()
+            sink(block if resampler is None else resampler.push(block))
+        stream = sd.InputStream(samplerate=rate, channels=1, dtype="float32", device=self.device,
+                                blocksize=int(round(BLOCK * rate)), callback=callback)
+        stream.start()
+        self.rate = rate
+        return stream
+
+    def _own_rate(self, sd) -> int | None:
+        """The device's default rate (Hz), or None if PortAudio cannot say."""
+        try:
+            return int(round(float(sd.query_devices(self.device, "input")["default_samplerate"])))
+        except Exception:  # noqa: BLE001 - no such device, no input device, ...
+            return None
+
+    def _failed(self, exc: BaseException) -> FDLInputError:
+        return FDLInputError(f"cannot open {self.name} ({' '.join(str(exc).split())}); "
+                             "is one connected, and may this program use it?")
 
     def stop(self) -> None:
         if self._stream is not None:

@@ -232,6 +232,41 @@ def _kernel(up: int, down: int) -> tuple[np.ndarray, int]:
     return taps.astype(np.float32), half
 
 
+def _phase_row(taps: np.ndarray, phase, up: int):
+    """The row of ``taps`` for output phase ``phase`` (of ``up``; rows are capped at 4096)."""
+    return phase * len(taps) // up if up > len(taps) else phase
+
+
+class StreamResampler:
+    """The polyphase filter of :func:`read_audio` on a stream: blocks of mono samples at
+    ``rate_in`` in (any length), the samples at ``rate_out`` whose inputs have all arrived out
+    (the filter's half-width late: under 2 ms)."""
+
+    def __init__(self, rate_in: int, rate_out: int = ALIGN_RATE):
+        g = gcd(int(rate_in), int(rate_out))
+        self.up, self.down = int(rate_out) // g, int(rate_in) // g
+        self._taps, self._half = _kernel(self.up, self.down)
+        self._offsets = np.arange(-self._half + 1, self._half + 1)
+        self._held = np.zeros(self._half - 1, np.float32)     # inputs before the first are silence
+        self._first = -(self._half - 1)                        # input index of self._held[0]
+        self._next = 0                                         # the next output's index
+
+    def push(self, block: np.ndarray) -> np.ndarray:
+        held = np.concatenate([self._held, np.asarray(block, np.float32).ravel()])
+        end = self._first + len(held)                          # inputs [first, end) are here
+        # Output n needs inputs up to (n * down) // up + half.
+        last = ((end - self._half) * self.up - 1) // self.down
+        n = np.arange(self._next, max(self._next, last + 1))
+        base = n * self.down // self.up
+        rows = self._taps[_phase_row(self._taps, n * self.down % self.up, self.up)]
+        out = np.einsum("ij,ij->i", held[base[:, None] + self._offsets - self._first], rows) if len(n) else \
+            np.zeros(0, np.float32)
+        self._next += len(n)
+        keep = self._next * self.down // self.up - self._half + 1 - self._first
+        self._held, self._first = held[keep:], self._first + keep
+        return out.astype(np.float32)
+
+
 def _resampled(source: _Source, rate_in: int, rate_out: int) -> np.ndarray:
     n_in = source.n_frames
     if rate_in == rate_out:
@@ -252,7 +287,7 @@ def _resampled(source: _Source, rate_in: int, rate_out: int) -> np.ndarray:
         for r in range(min(up, m)):
             n = a + r
             phase = (n * down) % up
-            row = taps[phase * len(taps) // up if up > len(taps) else phase]
+            row = taps[_phase_row(taps, phase, up)]
             count = (m - r + up - 1) // up
             start = (n * down) // up - half + 1 - first
             view = as_strided(x[start:], shape=(count, 2 * half), strides=(down * x.itemsize, x.itemsize))
