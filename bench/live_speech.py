@@ -21,7 +21,8 @@ recording through the live path (:func:`fdl_addon.engine.interactive.listen.live
   (missed);
 - CPU: process CPU seconds per wall second of the paced runs (listener, engine at 25 frames/s and
   the consumer's 4 ms polling), beside the streaming engine alone rendering idle eyes at 25
-  frames/s with the same polling over the same time.
+  frames/s with the same polling over the same time; and what resampling a 48 kHz or 44.1 kHz
+  microphone's 10 ms blocks costs, beside the same filter over the whole recording at once.
 
     .venv/bin/python bench/live_speech.py [--limit N] [--every K] [--set DIR]
 
@@ -47,7 +48,7 @@ from fdl_addon.engine.interactive import mouth_shapes as ms  # noqa: E402
 from fdl_addon.engine.interactive.listen import live_speech  # noqa: E402
 from fdl_addon.engine.interactive.streaming import StreamingEngine  # noqa: E402
 from fdl_addon.engine.lipsync.align import Aligner  # noqa: E402
-from fdl_addon.engine.lipsync.audio import read_audio  # noqa: E402
+from fdl_addon.engine.lipsync.audio import StreamResampler, audio_of, read_audio  # noqa: E402
 from fdl_addon.engine.lipsync.phonemes import viseme_segments  # noqa: E402
 from fdl_addon.engine.lipsync.timeline import SIL, Phone  # noqa: E402
 
@@ -137,6 +138,23 @@ def engine_alone_cpu(seconds: float) -> float:
     return (time.process_time() - c0) / (time.perf_counter() - t0)
 
 
+def resampling_cpu(wav: Path) -> str:
+    """CPU per second of audio of resampling a microphone's 10 ms blocks, beside the whole file."""
+    parts = []
+    for rate in (48000, 44100):
+        x = read_audio(wav, rate=rate).samples
+        stream, block = StreamResampler(rate), rate // 100
+        c0 = time.process_time()
+        for at in range(0, len(x), block):
+            stream.push(x[at:at + block])
+        c1 = time.process_time()
+        audio_of(x, rate)
+        c2 = time.process_time()
+        seconds = len(x) / rate
+        parts.append(f"{rate / 1000:g} kHz {(c1 - c0) / seconds:.4f} of a core (whole file {(c2 - c1) / seconds:.4f})")
+    return "; ".join(parts)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--set", default=str(REPO.parent / "shared" / "real-speech"))
@@ -187,6 +205,7 @@ def main() -> None:
     alone = engine_alone_cpu(min(wall, 20.0))
     print(f"CPU: live path {cpu / wall:.3f} of a core at {FPS:g} frames/s; streaming engine alone "
           f"(idle eyes, same polling) {alone:.3f}")
+    print(f"CPU: a microphone's blocks resampled to 16 kHz: {resampling_cpu(wavs[0])}")
 
 
 if __name__ == "__main__":
