@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from fdl_addon.engine.interactive import phone_mouth as pm
-from fdl_addon.engine.interactive.mouth_shapes import CLOSED, HOP, NARROW, OPEN, RATE, ROUNDED
+from fdl_addon.engine.interactive.mouth_shapes import CLOSED, HOP, NARROW, OPEN, RATE, ROUNDED, _percentile
 from fdl_addon.engine.lipsync.audio import read_audio
 
 REPO = Path(__file__).resolve().parents[1]
@@ -103,3 +103,9 @@ def test_a_lip_smack_before_the_first_word_does_not_open_the_mouth():
     classes = pm.classify(np.concatenate([room, speech]))
     assert np.all(classes[:int(0.9 / HOP)] == CLOSED)
     assert np.mean(classes[int(0.9 / HOP):] != CLOSED) > 0.5
+
+
+@pytest.mark.parametrize("n", [1, 2, 37, 500])
+def test_the_noise_floor_is_numpys_percentile(n):
+    levels = np.random.default_rng(n).normal(-40.0, 12.0, n)
+    assert abs(_percentile(levels, 2.0) - np.percentile(levels, 2.0)) < 1e-9

@@ -76,6 +76,15 @@ NASAL_F1_HZ = 360.0
 FLOOR_PERCENTILE, FLOOR_HOPS, LEVEL_FALL, FLOOR_DB = 2.0, 500, 0.06, -100.0
 
 
+def _percentile(values: np.ndarray, q: float) -> float:
+    """``np.percentile(values, q)`` (linear), by partitioning alone: it runs every hop."""
+    at = (len(values) - 1) * q / 100.0
+    lo = int(at)
+    hi = min(lo + 1, len(values) - 1)
+    low, high = np.partition(values, (lo, hi))[[lo, hi]]
+    return float(low + (high - low) * (at - lo))
+
+
 class SoundFeatures:
     """Per-hop features of a stream of samples (16 kHz mono float): feed blocks of any length to
     :meth:`push`, get one ``(level_db, band_shares, centroid_hz, f1_hz)`` per hop completed: the
@@ -102,7 +111,7 @@ class SoundFeatures:
                     first = self._features()
                     out += [first] * (WINDOW // 2 // self._hop + 1)
                 continue
-            self._buffer = np.roll(self._buffer, -len(take))
+            self._buffer[:-len(take)] = self._buffer[len(take):]
             self._buffer[-len(take):] = take
             self._pending += len(take)
             if self._pending == self._hop:
@@ -140,7 +149,8 @@ class MouthClassifier:
         self._onset: list | None = None
         self.retracted = 0
         self._recent: deque[float] = deque(maxlen=RECENT_HOPS)
-        self._history: deque[float] = deque(maxlen=FLOOR_HOPS)
+        self._history = np.empty(FLOOR_HOPS)    # the last FLOOR_HOPS levels, oldest overwritten
+        self._heard = 0
 
     def _transient(self, level_db: float, high: float, before: float) -> int:
         """The hops to take back if this one shows the sound that began after a pause to be a
@@ -163,10 +173,11 @@ class MouthClassifier:
 
     def raw_class(self, level_db: float, shares: np.ndarray, centroid: float, f1_hz: float) -> int:
         """The class of one hop on its own (updates the trackers)."""
-        self._history.append(level_db)
+        self._history[self._heard % FLOOR_HOPS] = level_db
+        self._heard += 1
         if self.level is None:
             self.level = level_db + 30.0
-        self.floor = float(np.percentile(self._history, FLOOR_PERCENTILE))
+        self.floor = _percentile(self._history[:min(self._heard, FLOOR_HOPS)], FLOOR_PERCENTILE)
         before = self.level
         self.level = level_db if level_db > self.level else max(self.level - LEVEL_FALL, self.floor + 30.0)
         loud = level_db > self.floor + SILENT_DB and level_db > self.level - 45.0
