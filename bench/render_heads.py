@@ -197,15 +197,16 @@ def render_rig(which: str, rig_dir: Path, out: Path, engine: str, size: int, sam
     return written
 
 
-def contact_sheet(which: str, paths: list[Path], out: Path, cols: int = 7) -> Path:
-    """One labelled sheet per head (OpenCV: the project's own dependency)."""
+def contact_sheet(which: str, paths: list[Path], out: Path, cols: int = 7, labels=POSES) -> Path:
+    """One sheet of the images, each with its label, ``which`` at the bottom (OpenCV: the project's
+    own dependency): ``<which>_sheet.png``."""
     import cv2
 
     images = [cv2.imread(str(p)) for p in paths]
     h, w = images[0].shape[:2]
     rows = (len(images) + cols - 1) // cols
     sheet = np.full((rows * h, cols * w, 3), 255, np.uint8)
-    for k, (im, pose) in enumerate(zip(images, POSES, strict=True)):
+    for k, (im, pose) in enumerate(zip(images, labels, strict=True)):
         y, x = (k // cols) * h, (k % cols) * w
         sheet[y:y + h, x:x + w] = im
         cv2.putText(sheet, pose, (x + 6, y + 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)

@@ -25,7 +25,7 @@ sys.path.insert(0, str(ROOT / "bench"))
 
 import bpy  # noqa: E402
 import numpy as np  # noqa: E402
-from render_heads import HEADS, load_head, stage  # noqa: E402
+from render_heads import HEADS, contact_sheet, load_head, stage  # noqa: E402
 
 from fdl_addon.blender.anim import bake  # noqa: E402
 from fdl_addon.engine.faps import MOUTH, columns  # noqa: E402
@@ -65,27 +65,6 @@ def moments(segments: list, count: int) -> list[tuple[int, str]]:
     return found
 
 
-def sheet(paths: dict, labels: list[str], out: Path, title: str) -> Path:
-    import cv2
-
-    first = cv2.imread(str(paths[ROWS[0], 0]))
-    h, w = first.shape[:2]
-    image = np.full((len(ROWS) * h, len(labels) * w, 3), 255, np.uint8)
-    for r, row in enumerate(ROWS):
-        for c, label in enumerate(labels):
-            image[r * h:(r + 1) * h, c * w:(c + 1) * w] = cv2.imread(str(paths[row, c]))
-            if r == 0:
-                cv2.putText(image, label, (c * w + 6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1,
-                            cv2.LINE_AA)
-        cv2.putText(image, row, (6, (r + 1) * h - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (255, 255, 255), 1,
-                    cv2.LINE_AA)
-    cv2.putText(image, title, ((len(labels) - 1) * w + 6, len(ROWS) * h - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
-                (255, 255, 255), 1, cv2.LINE_AA)
-    path = out / f"{title}_live_sheet.png"
-    cv2.imwrite(str(path), image)
-    return path
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--speech", type=Path, default=ROOT / "sample_scenes" / "speech.wav")
@@ -106,15 +85,17 @@ def main(argv=None) -> int:
     report = bake.bake(FapStream(rows, np.ones_like(rows, dtype=bool), FPS, "live"), mesh, armature,
                        scene=scene, fit_scene=True)
     stage(scene, mesh, "workbench", args.size, 1)
-    paths = {}
+    paths = []
     for r, row in enumerate(ROWS):
         for c in range(len(shown)):
             scene.frame_set(report.frame_start + r * len(shown) + c)
-            paths[row, c] = args.out / f"{args.speech.stem}_{c:02d}_{row}.png"
-            scene.render.filepath = str(paths[row, c])
+            paths.append(args.out / f"{args.speech.stem}_{c:02d}_{row}.png")
+            scene.render.filepath = str(paths[-1])
             bpy.ops.render.render(write_still=True)
-    labels = [f"{k / FPS:.2f}s {name}" for k, name in shown]
-    print(f"contact sheet {sheet(paths, labels, args.out, args.speech.stem)}")
+    labels = [f"{ROWS[0]} " * (c == 0) + f"{k / FPS:.2f}s {name}" for c, (k, name) in enumerate(shown)]
+    labels += [ROWS[1]] + [""] * (len(shown) - 1)
+    sheet = contact_sheet(f"{args.speech.stem}_live", paths, args.out, cols=len(shown), labels=labels)
+    print(f"contact sheet {sheet}")
     return 0
 
 
