@@ -145,8 +145,8 @@ class MouthClassifier:
         self._since_speech = SPEECH_TAIL_HOPS + 1    # hops since the last one near the speech level
         self._loud_run = 0
         self._speaking = False
-        # Since a loud run began after a pause: [hops after its first, peak dB, sum of high shares, level before]
-        self._onset: list | None = None
+        # Since a loud run began after a pause: (hops after its first, peak dB, sum of high shares, level before)
+        self._onset: tuple[int, float, float, float] | None = None
         self.retracted = 0
         self._recent: deque[float] = deque(maxlen=RECENT_HOPS)
         self._history = np.empty(FLOOR_HOPS)    # the last FLOOR_HOPS levels, oldest overwritten
@@ -157,18 +157,16 @@ class MouthClassifier:
         transient (mostly above 4 kHz, and back under its peak by TRANSIENT_DB within
         TRANSIENT_HOPS); its onset is taken back with them."""
         if self._loud_run == 1 and not self._speaking and self._since_speech > SPEECH_TAIL_HOPS:
-            self._onset = [0, level_db, high, before]
+            self._onset = (0, level_db, high, before)
             return 0
         if self._onset is None:
             return 0
-        onset = self._onset
-        if level_db < onset[1] - TRANSIENT_DB and onset[2] / (onset[0] + 1) > TRANSIENT_HIGH:
-            self._onset, self._loud_run, self._speaking, self.level = None, 0, False, onset[3]
+        hops, peak, highs, was = self._onset
+        if level_db < peak - TRANSIENT_DB and highs / (hops + 1) > TRANSIENT_HIGH:
+            self._onset, self._loud_run, self._speaking, self.level = None, 0, False, was
             self._since_speech = SPEECH_TAIL_HOPS + 1
-            return onset[0] + 1
-        onset[0], onset[1], onset[2] = onset[0] + 1, max(onset[1], level_db), onset[2] + high
-        if onset[0] >= TRANSIENT_HOPS:
-            self._onset = None
+            return hops + 1
+        self._onset = (hops + 1, max(peak, level_db), highs + high, was) if hops + 1 < TRANSIENT_HOPS else None
         return 0
 
     def raw_class(self, level_db: float, shares: np.ndarray, centroid: float, f1_hz: float) -> int:

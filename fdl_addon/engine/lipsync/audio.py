@@ -259,8 +259,7 @@ class StreamResampler:
         n = np.arange(self._next, max(self._next, last + 1))
         base = n * self.down // self.up
         rows = self._taps[_phase_row(self._taps, n * self.down % self.up, self.up)]
-        out = np.einsum("ij,ij->i", held[base[:, None] + self._offsets - self._first], rows) if len(n) else \
-            np.zeros(0, np.float32)
+        out = np.einsum("ij,ij->i", held[base[:, None] + self._offsets - self._first], rows)
         self._next += len(n)
         keep = self._next * self.down // self.up - self._half + 1 - self._first
         self._held, self._first = held[keep:], self._first + keep
